@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# The whole test suite from scratch: sets up what it needs, then runs pytest.
+#   bash scripts/test.sh            everything
+#   bash scripts/test.sh tests/core quick core-only run (still both numpys)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup_env.sh
+if [ -f scripts/setup_web.sh ]; then bash scripts/setup_web.sh; fi
+targets=("$@")
+[ ${#targets[@]} -gt 0 ] || targets=(tests)
+echo "== core tests on numpy 2 =="
+.venv/np2/bin/python -m pytest -q -p no:cacheprovider tests/core
+echo "== all tests on bpy 5.0.1 / numpy 1.26 =="
+.venv/bpy50/bin/python -m pytest -q -p no:cacheprovider "${targets[@]}"

@@ -1,0 +1,33 @@
+"""The figure's proportions, all derived from its standing height (reference/GAIT.md)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+GRAVITY = 9.81
+
+
+@dataclass(frozen=True)
+class Figure:
+    height: float = 1.70  # standing height H in metres
+
+    @property
+    def hip_height(self) -> float:
+        """p of the seed paper: hip joint height, also the leg length for Froude."""
+        return 0.530 * self.height
+
+    @property
+    def ankle_height(self) -> float:
+        return 0.039 * self.height
+
+    @property
+    def foot_length(self) -> float:
+        return 0.152 * self.height
+
+    @property
+    def foot_width(self) -> float:
+        return 0.055 * self.height
+
+    @property
+    def step_width(self) -> float:
+        """Distance between the feet's centre lines (GAIT.md: 8-12 cm at 1.70 m)."""
+        return 0.10 * self.height / 1.70
