@@ -17,8 +17,11 @@ A time that a command is pinned to is a ``Time``: either a plain number of secon
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Optional, Tuple, Union
+import difflib
+import math
+import re
+from dataclasses import dataclass, field, replace
+from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 from .errors import ScriptError
 
@@ -115,11 +118,510 @@ class Script:
     commands: Tuple[Command, ...] = ()
 
 
+# ---------------------------------------------------------------------------------------
+# The parser: a small tokenizer (one line at a time) and one recursive-descent routine per
+# command. The language reference is docs/language.md.
+# ---------------------------------------------------------------------------------------
+
+COMMANDS = ("walk", "turn", "wait")
+CLAUSES = {
+    "walk": ("during", "at", "until", "leftfirst", "rightfirst", "steps"),
+    "turn": ("during", "at", "until", "leftfirst", "rightfirst"),
+    "wait": ("during", "at", "until"),
+}
+ALL_CLAUSES = ("during", "at", "until", "leftfirst", "rightfirst", "steps")
+MAX_COORD = 10_000.0                    # metres: "beyond 10 km" is an error
+_NON_FINITE = ("nan", "inf", "infinity")
+_PUNCT = "(),.+-"
+_NUMBER = re.compile(r"(?:[0-9][0-9.]*|\.[0-9][0-9.]*)(?:[eE][+-]?[0-9]*)?")
+_NUMBER_OK = re.compile(r"(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_WORD = re.compile(r"[^\W\d]+")         # letters and '_'; digits end a word ('during10.0')
+
+
+@dataclass(frozen=True)
+class _Tok:
+    kind: str       # 'word' | 'num' | 'str' | 'punct' | 'eol'
+    text: str       # the source text (for messages)
+    value: object   # word: lower-case text; num: float; str: decoded name; punct: the char
+    line: int
+    col: int        # 1-based column of the first character
+
+    @property
+    def loc(self) -> Loc:
+        return Loc(self.line, self.col)
+
+    def is_word(self, *words: str) -> bool:
+        return self.kind == "word" and self.value in words
+
+    def is_punct(self, *chars: str) -> bool:
+        return self.kind == "punct" and self.value in chars
+
+    def found(self) -> str:
+        """How the token reads in a message: ``'x'`` or ``end of line``."""
+        if self.kind == "eol":
+            return "end of line"
+        text = self.text if len(self.text) <= 24 else self.text[:21] + "..."
+        return repr(text) if "'" in text else f"'{text}'"
+
+
+def _tokenize_line(line: str, lineno: int) -> List[_Tok]:
+    toks: List[_Tok] = []
+    i, n = 0, len(line)
+    while i < n:
+        ch = line[i]
+        col = i + 1
+        if ch == "#":
+            break
+        if ch.isspace():
+            i += 1
+        elif ch.isdigit() and ch.isascii() or (ch == "." and line[i + 1:i + 2].isdigit()
+                                               and line[i + 1].isascii()):
+            text = _NUMBER.match(line, i).group()
+            if not _NUMBER_OK.fullmatch(text):
+                raise ScriptError(f"bad number {text!r}: expected digits with at most one "
+                                  f"'.' and, after an 'e', an exponent", lineno, col)
+            value = float(text)
+            if math.isinf(value):
+                raise ScriptError(f"number {text!r} is too large: it overflows to infinity",
+                                  lineno, col)
+            toks.append(_Tok("num", text, value, lineno, col))
+            i += len(text)
+        elif ch == '"':
+            name, i = _read_string(line, i, lineno)
+            toks.append(_Tok("str", line[col - 1:i], name, lineno, col))
+        elif ch in _PUNCT:
+            toks.append(_Tok("punct", ch, ch, lineno, col))
+            i += 1
+        else:
+            m = _WORD.match(line, i)
+            if m is None:
+                raise ScriptError(f"unexpected character {ch!r}", lineno, col)
+            text = m.group()
+            toks.append(_Tok("word", text, text.lower() if text.isascii() else text,
+                             lineno, col))
+            i += len(text)
+    toks.append(_Tok("eol", "", None, lineno, n + 1))
+    return toks
+
+
+def _read_string(line: str, i: int, lineno: int) -> Tuple[str, int]:
+    """Read the double-quoted string opening at ``line[i]``; return (text, index after it)."""
+    out = []
+    j = i + 1
+    while j < len(line):
+        ch = line[j]
+        if ch == '"':
+            return "".join(out), j + 1
+        if ch == "\\":
+            nxt = line[j + 1:j + 2]
+            if nxt not in ('"', "\\"):
+                escape = "\\" + nxt
+                raise ScriptError(f"unknown escape {escape!r} in a string: only \\\" and "
+                                  f"\\\\ are allowed", lineno, j + 1)
+            out.append(nxt)
+            j += 2
+        else:
+            out.append(ch)
+            j += 1
+    raise ScriptError(f"unterminated string (opened at col {i + 1}): expected a closing "
+                      f"'\"', found end of line", lineno, len(line) + 1)
+
+
+def _suggest(word: str, choices: Sequence[str]) -> str:
+    close = difflib.get_close_matches(word.lower(), choices, n=1, cutoff=0.6)
+    return f"; did you mean '{close[0]}'?" if close else ""
+
+
+class _LineParser:
+    """Recursive descent over the tokens of one line."""
+
+    def __init__(self, toks: List[_Tok]):
+        self.toks = toks
+        self.i = 0
+
+    # -- token helpers ------------------------------------------------------------------
+    def peek(self) -> _Tok:
+        return self.toks[self.i]
+
+    def take(self) -> _Tok:
+        tok = self.toks[self.i]
+        if tok.kind != "eol":
+            self.i += 1
+        return tok
+
+    def fail(self, tok: _Tok, message: str) -> ScriptError:
+        return ScriptError(message, tok.line, tok.col)
+
+    def expect_punct(self, ch: str, after: str) -> _Tok:
+        tok = self.take()
+        if not tok.is_punct(ch):
+            raise self.fail(tok, f"expected '{ch}' after {after}, found {tok.found()}")
+        return tok
+
+    def expect_word(self, word: str, after: str, shown: Optional[str] = None) -> _Tok:
+        tok = self.take()
+        if not tok.is_word(word):
+            raise self.fail(tok, f"expected '{shown or word}' after {after}, "
+                                 f"found {tok.found()}")
+        return tok
+
+    # -- values -------------------------------------------------------------------------
+    def number(self, after: str, hint: str = "") -> Tuple[float, _Tok, str]:
+        """An optionally signed number; returns (value, first token, source text)."""
+        first = tok = self.take()
+        sign = 1.0
+        if tok.is_punct("+", "-"):
+            sign = -1.0 if tok.value == "-" else 1.0
+            tok = self.take()
+        if tok.kind == "word" and tok.value in _NON_FINITE:
+            raise self.fail(first, f"expected a finite number after {after}, found "
+                                   f"{tok.found()}: NaN and infinity are not allowed")
+        if tok.kind != "num":
+            raise self.fail(tok if tok is not first else first,
+                            f"expected a number after {after}, found {tok.found()}{hint}")
+        text = first.text + tok.text if first is not tok else tok.text
+        return sign * tok.value + 0.0, first, text   # + 0.0 turns -0.0 into 0.0
+
+    def name(self, kw: _Tok, what: str) -> str:
+        """``("name")`` after the keyword ``kw``; returns the decoded name."""
+        self.expect_punct("(", f"'{kw.text}'")
+        tok = self.take()
+        if tok.kind != "str":
+            raise self.fail(tok, f"expected a quoted {what} after '{kw.text}(', found "
+                                 f"{tok.found()}")
+        if tok.value == "":
+            raise self.fail(tok, f"expected a non-empty {what} in '{kw.text}(...)', "
+                                 f"found \"\"")
+        self.expect_punct(")", f"the {what} {tok.text}")
+        return tok.value
+
+    def vector(self, kw: _Tok) -> Tuple[Vec3, List[Tuple[float, _Tok, str]]]:
+        """``(x, y, z)`` after the keyword ``kw``; each coordinate finite and within 10 km."""
+        self.expect_punct("(", f"'{kw.text}'")
+        parts = []
+        for axis, after, sep in (("x", f"'{kw.text}('", ","), ("y", "','", ","),
+                                 ("z", "','", ")")):
+            value, tok, text = self.number(after, f" (the {axis} coordinate)")
+            if abs(value) > MAX_COORD:
+                raise self.fail(tok, f"expected a coordinate within 10 km "
+                                     f"(|{axis}| <= {MAX_COORD:g} m), found {axis} = {text}: "
+                                     f"beyond 10 km")
+            parts.append((value, tok, text))
+            self.expect_punct(sep, f"the {axis} coordinate")
+        return (parts[0][0], parts[1][0], parts[2][0]), parts
+
+    def position(self, kw: _Tok) -> Vec3:
+        vec, parts = self.vector(kw)
+        if vec[1] != 0.0:
+            raise self.fail(parts[1][1], f"y must be 0: the figure walks on the ground plane "
+                                         f"(y = 0); stairs and slopes are not supported yet "
+                                         f"(found y = {parts[1][2]} in '{kw.text}(...)')")
+        return vec
+
+    def direction(self, kw: _Tok) -> Vec3:
+        vec, parts = self.vector(kw)
+        if vec[1] != 0.0:
+            raise self.fail(parts[1][1], f"y must be 0: a facing direction lies on the ground "
+                                         f"plane (found y = {parts[1][2]})")
+        if math.hypot(vec[0], vec[2]) == 0.0:
+            raise self.fail(parts[0][1], "expected a facing direction with x or z non-zero, "
+                                         "found (0, 0, 0), which points nowhere")
+        return vec
+
+    # -- clauses ------------------------------------------------------------------------
+    def anchor(self, kw: _Tok, edge: str, clause: _Tok) -> Anchor:
+        """``marker("m")`` or ``strip("s")``, then an optional ``+ off`` / ``- off``."""
+        kind = kw.value
+        name = self.name(kw, f"{kind} name")
+        offset = 0.0
+        op = self.peek()
+        if op.is_punct("+", "-"):
+            self.take()
+            nxt = self.peek()
+            if nxt.is_punct("+", "-"):
+                raise self.fail(nxt, f"expected a number after '{op.text}', found "
+                                     f"{nxt.found()}")
+            value, _, _ = self.number(f"'{op.text}'", " (an offset in seconds)")
+            offset = -value if op.value == "-" else value
+            offset += 0.0
+            if edge == "span":
+                raise self.fail(op, "an offset cannot follow 'during strip(...)': the span is "
+                                    "the strip's own start and end; write e.g. "
+                                    "'at strip(\"s\") + 0.5 until strip(\"s\")'")
+        return Anchor(kind, name, "time" if kind == "marker" else edge, offset, kw.loc)
+
+    def time(self, clause: _Tok, edge: str) -> Time:
+        """The value after ``at``/``until``: seconds >= 0 or an anchor."""
+        tok = self.peek()
+        if tok.is_word("marker", "strip"):
+            return self.anchor(self.take(), edge, clause)
+        value, first, text = self.number(
+            f"'{clause.text}'", " (seconds, or marker(\"name\") / strip(\"name\"))")
+        if value < 0:
+            raise self.fail(first, f"expected a time >= 0 s after '{clause.text}', "
+                                   f"found '{text}'")
+        return value
+
+    def duration(self, clause: _Tok, after: Optional[str] = None) -> Time:
+        """The value after ``during``: seconds > 0 or ``strip("s")`` (its whole span)."""
+        after = after or f"'{clause.text}'"
+        tok = self.peek()
+        if tok.is_word("strip"):
+            return self.anchor(self.take(), "span", clause)
+        if tok.is_word("marker"):
+            raise self.fail(tok, f"expected a number or strip(\"name\") after {after}, found "
+                                 f"'marker': a marker is an instant, not a span; use "
+                                 f"'at marker(...)' or 'until marker(...)'")
+        value, first, text = self.number(after, " (seconds, or strip(\"name\") for a "
+                                                "strip's span)")
+        if value <= 0:
+            raise self.fail(first, f"expected a duration > 0 s after {after}, found '{text}'")
+        return value
+
+    def beats(self, kw: _Tok) -> BeatSteps:
+        self.expect_word("on", "'steps'")
+        markers = self.expect_word("markers", "'steps on'", "markers(\"pattern\")")
+        return BeatSteps(self.name(markers, "marker name pattern"), kw.loc)
+
+    def clauses(self, command: str, timing: Dict[str, Tuple[Time, _Tok]],
+                head: Optional[_Tok] = None) -> Tuple[Timing, Optional[str], Optional[BeatSteps]]:
+        """The clauses up to the end of the line, each at most once, in any order."""
+        allowed = CLAUSES[command]
+        first_foot: Optional[Tuple[str, _Tok]] = None
+        beats: Optional[BeatSteps] = None
+        while True:
+            tok = self.take()
+            if tok.kind == "eol":
+                break
+            key = tok.value if tok.kind == "word" else None
+            if key not in allowed:
+                raise self.fail(tok, self._bad_clause(command, tok))
+            if key in ("during", "at", "until"):
+                if key in timing:
+                    raise self.fail(tok, f"'{key}' given twice (first at col "
+                                         f"{timing[key][1].col})")
+                value = self.duration(tok) if key == "during" else \
+                    self.time(tok, "start" if key == "at" else "end")
+                timing[key] = (value, tok)
+                _check_timing(timing, tok)
+            elif key in ("leftfirst", "rightfirst"):
+                if first_foot is not None:
+                    prev = first_foot[1]
+                    raise self.fail(tok, f"'{tok.text}' given after '{prev.text}' (col "
+                                         f"{prev.col}): give the first foot only once")
+                first_foot = (key[:-5], tok)
+            else:  # steps
+                if beats is not None:
+                    raise self.fail(tok, f"'steps on markers(...)' given twice (first at col "
+                                         f"{beats.loc.col})")
+                beats = self.beats(tok)
+        _check_numbers(timing)
+        kw = {f"loc_{k}": t.loc for k, (_, t) in timing.items()}
+        values = {k: v for k, (v, _) in timing.items()}
+        return Timing(**values, **kw), first_foot[0] if first_foot else None, beats
+
+    def _bad_clause(self, command: str, tok: _Tok) -> str:
+        shown = "turn.to(...)" if command == "turn" else f"'{command}'"
+        names = ", ".join(CLAUSES[command])
+        if tok.is_word("turn"):
+            return (f"expected a clause ({names}) or end of line, found 'turn': turn.to(...) "
+                    f"goes on its own line")
+        if tok.is_word("from", "to") and command == "walk":
+            return (f"'{tok.text}(...)' must come right after 'walk', before the clauses: "
+                    f"write walk from(x, y, z) to(x, y, z) ...")
+        if tok.kind == "word" and tok.value in ALL_CLAUSES:
+            return f"'{tok.text}' does not apply to {shown}; it takes {names}"
+        hint = _suggest(tok.text, CLAUSES[command]) if tok.kind == "word" else ""
+        return f"expected a clause ({names}) or end of line, found {tok.found()}{hint}"
+
+
+def _check_timing(timing: Dict[str, Tuple[Time, _Tok]], tok: _Tok) -> None:
+    """Clauses that over-determine a command's timing (raised at the clause ``tok``)."""
+    during = timing.get("during", (None,))[0]
+    if isinstance(during, Anchor) and len(timing) > 1:
+        other = "at" if "at" in timing else "until"
+        raise ScriptError(f"'during strip(\"{during.name}\")' fixes both the start and the "
+                          f"end; it cannot be combined with '{other}'", tok.line, tok.col)
+    if len(timing) == 3:
+        raise ScriptError(f"'{tok.value}' over-determines the timing: 'at', 'until' and "
+                          f"'during' together give three constraints for two unknowns "
+                          f"(start, end); keep two of them", tok.line, tok.col)
+
+
+def _check_numbers(timing: Dict[str, Tuple[Time, _Tok]]) -> None:
+    """Purely numeric contradictions: until before at; until - during before 0 s."""
+    at, until, during = (timing.get(k, (None, None)) for k in ("at", "until", "during"))
+    if isinstance(at[0], float) and isinstance(until[0], float) and until[0] <= at[0]:
+        raise ScriptError(f"expected an 'until' time later than 'at {at[0]!r}', found "
+                          f"'until {until[0]!r}'", until[1].line, until[1].col)
+    if isinstance(until[0], float) and isinstance(during[0], float) and until[0] < during[0]:
+        raise ScriptError(f"'until {until[0]!r}' with 'during {during[0]!r}' would start at "
+                          f"{until[0] - during[0]!r} s: expected a start >= 0 s",
+                          during[1].line, during[1].col)
+
+
+def _parse_walk(p: _LineParser, kw: _Tok) -> Walk:
+    start = loc_from = None
+    tok = p.peek()
+    if tok.is_word("from"):
+        p.take()
+        start, loc_from = p.position(tok), tok.loc
+    to_kw = p.take()
+    if not to_kw.is_word("to"):
+        after = "'from(...)'" if start is not None else "'walk'"
+        raise p.fail(to_kw, f"expected 'to(x, y, z)' after {after}, found {to_kw.found()}"
+                     + ("" if start is not None or not to_kw.kind == "word"
+                        else _suggest(to_kw.text, ("from", "to"))))
+    to = p.position(to_kw)
+    timing, first_foot, beats = p.clauses("walk", {})
+    return Walk(to=to, start=start, timing=timing, first_foot=first_foot, beats=beats,
+                loc=kw.loc, loc_from=loc_from, loc_to=to_kw.loc)
+
+
+def _parse_turn(p: _LineParser, kw: _Tok) -> Tuple[Vec3, Loc, Optional[Turn]]:
+    """Returns (facing, loc of the vector, the standalone Turn or None if it has no clauses)."""
+    p.expect_punct(".", "'turn'")
+    to_kw = p.expect_word("to", "'turn.'")
+    vec_loc = p.peek().loc
+    facing = p.direction(to_kw)
+    if p.peek().kind == "eol":
+        return facing, vec_loc, None
+    timing, first_foot, _ = p.clauses("turn", {})
+    return facing, vec_loc, Turn(facing, timing, first_foot, loc=kw.loc, loc_facing=vec_loc)
+
+
+def _parse_wait(p: _LineParser, kw: _Tok) -> Wait:
+    timing: Dict[str, Tuple[Time, _Tok]] = {}
+    tok = p.peek()
+    if tok.kind == "num" or tok.is_punct("+", "-") or tok.is_word(*_NON_FINITE):
+        timing["during"] = (p.duration(tok, "'wait'"), tok)
+    parsed, _, _ = p.clauses("wait", timing)
+    if parsed.during is None and parsed.until is None:
+        end = p.toks[-1]
+        raise p.fail(end, "expected how long to wait after 'wait': a number of seconds, "
+                          "'during ...' or 'until ...', found end of line")
+    return Wait(parsed, loc=kw.loc)
+
+
 def parse(text: str) -> Script:
-    """Parse script text. Raises ScriptError (only) on bad input."""
-    raise NotImplementedError  # filled in by the parser work
+    """Parse script text. Raises ScriptError (only) on bad input.
+
+    Lines are separated by '\\n' (a '\\r' before it is whitespace); one command per line.
+    """
+    if not isinstance(text, str):
+        raise TypeError(f"parse() needs a str, got {type(text).__name__}")
+    commands: List[Command] = []
+    last_walk_line = None       # line of the previous command if it is a Walk
+    for lineno, line in enumerate(text.split("\n"), start=1):
+        toks = _tokenize_line(line, lineno)
+        p = _LineParser(toks)
+        kw = p.take()
+        if kw.kind == "eol":
+            continue
+        if kw.is_word("walk"):
+            commands.append(_parse_walk(p, kw))
+            last_walk_line = lineno
+            continue
+        if kw.is_word("turn"):
+            facing, vec_loc, turn = _parse_turn(p, kw)
+            if turn is None:
+                if last_walk_line == lineno - 1 and commands[-1].end_facing is None:
+                    commands[-1] = replace(commands[-1], end_facing=facing, loc_facing=kw.loc)
+                    continue
+                end = toks[-1]
+                raise p.fail(end, "a turn on its own needs a duration: expected 'during T' or "
+                                  "'until T' after turn.to(...), found end of line (to set a "
+                                  "walk's end facing, put turn.to(...) with no clauses on the "
+                                  "line right after the walk)")
+            if turn.timing.during is None and turn.timing.until is None:
+                end = toks[-1]
+                raise p.fail(end, "a turn on its own needs a duration: expected 'during T' or "
+                                  "'until T' after turn.to(...), found end of line")
+            commands.append(turn)
+        elif kw.is_word("wait"):
+            commands.append(_parse_wait(p, kw))
+        else:
+            hint = _suggest(kw.text, COMMANDS) if kw.kind == "word" else ""
+            raise p.fail(kw, f"expected a command (walk, turn.to or wait), found "
+                             f"{kw.found()}{hint}")
+        last_walk_line = None
+    return Script(tuple(commands))
+
+
+# ---------------------------------------------------------------------------------------
+# The formatter
+# ---------------------------------------------------------------------------------------
+
+def _num(x: float) -> str:
+    x = float(x)
+    if not math.isfinite(x):
+        raise ValueError(f"cannot write the non-finite number {x!r} in a script")
+    return repr(x + 0.0)
+
+
+def _vec(v: Vec3) -> str:
+    if len(v) != 3:
+        raise ValueError(f"expected a 3-vector, got {v!r}")
+    return "(" + ", ".join(_num(c) for c in v) + ")"
+
+
+def _quote(name: str) -> str:
+    if "\n" in name:
+        raise ValueError(f"cannot write a name containing a line break: {name!r}")
+    return '"' + name.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _time(clause: str, value: Time) -> str:
+    if not isinstance(value, Anchor):
+        return f"{clause} {_num(value)}"
+    edge = {"at": "start", "until": "end", "during": "span"}[clause]
+    if value.kind not in ("marker", "strip") or (value.kind == "marker") == (clause == "during") \
+            or value.edge != ("time" if value.kind == "marker" else edge):
+        raise ValueError(f"cannot write {value!r} after '{clause}'")
+    text = f"{clause} {value.kind}({_quote(value.name)})"
+    if value.offset != 0.0:
+        sign = "-" if value.offset < 0 else "+"
+        text += f" {sign} {_num(abs(value.offset))}"
+    return text
+
+
+def _clauses(timing: Timing, first_foot: Optional[str] = None) -> str:
+    parts = [_time(k, v) for k, v in (("at", timing.at), ("until", timing.until),
+                                      ("during", timing.during)) if v is not None]
+    if first_foot is not None:
+        if first_foot not in ("left", "right"):
+            raise ValueError(f"first_foot must be 'left', 'right' or None, got {first_foot!r}")
+        parts.append(f"{first_foot}first")
+    return "".join(" " + p for p in parts)
 
 
 def format_script(script: Script) -> str:
-    """Text that parses back to an equal Script."""
-    raise NotImplementedError
+    """Canonical text (lower-case keywords, one command per line) that parses back to an
+    equal Script."""
+    lines = []
+    for cmd in script.commands:
+        if isinstance(cmd, Walk):
+            text = "walk"
+            if cmd.start is not None:
+                text += f" from{_vec(cmd.start)}"
+            text += f" to{_vec(cmd.to)}" + _clauses(cmd.timing, cmd.first_foot)
+            if cmd.beats is not None:
+                text += f" steps on markers({_quote(cmd.beats.pattern)})"
+            lines.append(text)
+            if cmd.end_facing is not None:
+                lines.append(f"turn.to{_vec(cmd.end_facing)}")
+        elif isinstance(cmd, Turn):
+            if cmd.timing.during is None and cmd.timing.until is None:
+                raise ValueError("cannot write a Turn with no duration ('during' or 'until')")
+            lines.append(f"turn.to{_vec(cmd.facing)}" + _clauses(cmd.timing, cmd.first_foot))
+        elif isinstance(cmd, Wait):
+            t = cmd.timing
+            if t.during is None and t.until is None:
+                raise ValueError("cannot write a Wait with no duration ('during' or 'until')")
+            if isinstance(t.during, float) and t.at is None and t.until is None:
+                lines.append(f"wait {_num(t.during)}")
+            else:
+                lines.append("wait" + _clauses(t))
+        else:
+            raise TypeError(f"not a command: {cmd!r}")
+    return "".join(line + "\n" for line in lines)
