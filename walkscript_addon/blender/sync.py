@@ -145,8 +145,6 @@ class AnchorRef:
 
 def _anchor_text(a: Anchor) -> str:
     base = f'{a.kind}("{a.name}")'
-    if a.kind == "strip" and a.edge == "end":
-        base += ".end"
     if a.offset:
         base += f" + {a.offset:g}" if a.offset > 0 else f" - {-a.offset:g}"
     return base
@@ -304,15 +302,21 @@ class MovedAnchor:
             if isinstance(v, float):
                 return _fmt_time(v, scene)
             if self.ref.kind == "strip":
-                return f"{_fmt_time(v[0], scene)}..{_fmt_time(v[1], scene)}"
-            return "[" + ", ".join(_fmt_time(t, scene) for t in v) + "]"
+                return _fmt_times(v, scene, "..")
+            return "[" + _fmt_times(v, scene, ", ") + "]"
         return f"line {self.ref.line}: {self.ref.text}: {fmt(self.old)} -> {fmt(self.new)}"
 
 
 def _fmt_time(t: float, scene) -> str:
     if scene is None:
-        return f"{t:.4g} s"
+        return f"{t:.6g} s"
     return f"frame {seconds_to_frame(scene, t):.6g}"
+
+
+def _fmt_times(ts, scene, sep: str) -> str:
+    if scene is None:
+        return sep.join(f"{t:.6g}" for t in ts) + " s"
+    return "frame " + sep.join(f"{seconds_to_frame(scene, t):.6g}" for t in ts)
 
 
 # parse cache: stored text -> references (parsing on every depsgraph update would be waste)

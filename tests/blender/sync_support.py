@@ -1,0 +1,34 @@
+"""Helpers shared by the tests/blender/test_sync*.py files (owner: timeline sync)."""
+from __future__ import annotations
+
+import wave
+
+import numpy as np
+
+
+def write_wav(path, seconds: float, rate: int = 48000, freq: float = 220.0) -> str:
+    """A real mono 16-bit PCM WAV of exactly ``seconds`` (seconds * rate samples)."""
+    n = int(round(seconds * rate))
+    t = np.arange(n) / rate
+    # a quiet tone with a 10 ms fade in/out so it is a plausible narration stand-in
+    env = np.minimum(1.0, np.minimum(t, t[-1] - t) / 0.01) if n > 1 else np.ones(n)
+    samples = (0.25 * 32767 * env * np.sin(2 * np.pi * freq * t)).astype("<i2")
+    with wave.open(str(path), "wb") as w:
+        w.setnchannels(1)
+        w.setsampwidth(2)
+        w.setframerate(rate)
+        w.writeframes(samples.tobytes())
+    return str(path)
+
+
+def datablock_counts(bpy) -> dict:
+    """Number of datablocks per bpy.data collection (a cheap 'scene unchanged' check)."""
+    out = {}
+    for name in dir(bpy.data):
+        coll = getattr(bpy.data, name, None)
+        if isinstance(coll, bpy.types.bpy_prop_collection):
+            out[name] = len(coll)
+    out["markers"] = sum(len(s.timeline_markers) for s in bpy.data.scenes)
+    out["strips"] = sum(len(s.sequence_editor.strips_all) for s in bpy.data.scenes
+                        if s.sequence_editor)
+    return out
