@@ -1,5 +1,14 @@
-"""The walk-script parser: the seed and every construct of the language."""
-from walkscript_addon.core.script import Script, Timing, Walk, parse
+"""The walk-script parser and formatter: the seed, every construct, locations, round trip.
+
+Error cases live in test_parser_errors.py, fuzzing in test_fuzz.py.
+"""
+import math
+
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from walkscript_addon.core.script import (Anchor, BeatSteps, Loc, Script, Timing, Turn,
+                                          Wait, Walk, format_script, parse)
 
 SEED = "walk from(-5,0,0) to(5,0,0) during10.0 rightfirst\nturn.to(0,0,1)\n"
 SEED_SCRIPT = Script((Walk(to=(5.0, 0.0, 0.0), start=(-5.0, 0.0, 0.0),
@@ -7,9 +16,351 @@ SEED_SCRIPT = Script((Walk(to=(5.0, 0.0, 0.0), start=(-5.0, 0.0, 0.0),
                            end_facing=(0.0, 0.0, 1.0)),))
 
 
+def one(text):
+    """The single command of ``text``."""
+    script = parse(text)
+    assert len(script.commands) == 1, script
+    return script.commands[0]
+
+
+# -- the seed --------------------------------------------------------------------------
+
 def test_seed_parses_exactly():
     assert parse(SEED) == SEED_SCRIPT
 
 
-def test_seed_with_space_after_during():
-    assert parse(SEED.replace("during10.0", "during 10.0")) == SEED_SCRIPT
+def test_seed_values_are_floats():
+    walk = parse(SEED).commands[0]
+    assert all(type(c) is float for c in walk.to + walk.start + walk.end_facing)
+    assert type(walk.timing.during) is float
+
+
+@pytest.mark.parametrize("text", [
+    SEED.replace("during10.0", "during 10.0"),
+    SEED.upper(),
+    "WALK From(-5,0,0) TO(5,0,0) During10.0 RightFirst\nTurn.To(0,0,1)\n",
+    "walk from (-5, 0, 0) to (5, 0, 0) during 10.0 rightfirst\nturn . to ( 0 , 0 , 1 )",
+    "\twalk  from(-5.0,0.,0)to(5,0,0)during10rightfirst   \r\n  turn.to(0,0,1)  \r\n",
+    "walk from(-5,0,0) to(5,0,0) during10.0 rightfirst # the seed\nturn.to(0,0,1) # face us\n",
+    "walk from(-5,+0,0) to(5e0,0,0) during 1e1 rightfirst\nturn.to(0,-0,1)",
+    "walk from(-5,0,0) to(5,0,0) rightfirst during10.0\nturn.to(0,0,1)\n",
+])
+def test_seed_variants_parse_to_the_seed(text):
+    assert parse(text) == SEED_SCRIPT
+
+
+def test_seed_locations():
+    walk = parse(SEED).commands[0]
+    assert walk.loc == Loc(1, 1)
+    assert walk.loc_from == Loc(1, 6)
+    assert walk.loc_to == Loc(1, 19)
+    assert walk.timing.loc_during == Loc(1, 29)
+    assert walk.loc_facing == Loc(2, 1)
+
+
+def test_comments_and_blank_lines():
+    text = "# a stroll\n\n   # indented comment\nwalk to(1,0,0) during 2 # go\n\n\nwait 1\n#end"
+    script = parse(text)
+    assert script == Script((Walk(to=(1.0, 0.0, 0.0), timing=Timing(during=2.0)),
+                             Wait(Timing(during=2.0 - 1.0))))
+    assert [c.loc.line for c in script.commands] == [4, 7]
+
+
+def test_empty_and_comment_only_scripts():
+    assert parse("") == Script(())
+    assert parse("\n\n# nothing\n   \n") == Script(())
+
+
+def test_hash_inside_a_name_is_not_a_comment():
+    walk = one('walk to(1,0,0) at marker("#1") # cue')
+    assert walk.timing.at == Anchor("marker", "#1")
+
+
+# -- numbers ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("text,value", [
+    ("3", 3.0), ("3.", 3.0), (".5", 0.5), ("0.25", 0.25), ("+2", 2.0), ("1e1", 10.0),
+    ("1E+1", 10.0), ("2.5e-1", 0.25), (".5e1", 5.0), ("007", 7.0), ("5.e0", 5.0),
+])
+def test_number_forms(text, value):
+    assert one(f"wait {text}").timing.during == value
+
+
+def test_negative_and_signed_coordinates():
+    walk = one("walk from(-5,0,-2.5) to(+5,-0,.5)")
+    assert walk.start == (-5.0, 0.0, -2.5) and walk.to == (5.0, 0.0, 0.5)
+
+
+def test_negative_zero_time_is_zero():
+    t = one("walk to(1,0,0) at -0").timing.at
+    assert t == 0.0 and math.copysign(1.0, t) == 1.0
+
+
+def test_limits_inclusive():
+    walk = one("walk from(-10000,0,10000) to(1e4,0,-1e4) during 1e-9")
+    assert walk.start == (-10000.0, 0.0, 10000.0)
+    assert walk.timing.during == 1e-9
+
+
+# -- walk --------------------------------------------------------------------------------
+
+def test_walk_without_from_or_timing():
+    assert one("walk to(1,0,2)") == Walk(to=(1.0, 0.0, 2.0))
+
+
+@pytest.mark.parametrize("word,foot", [("leftfirst", "left"), ("rightfirst", "right"),
+                                       ("LEFTFIRST", "left")])
+def test_first_foot(word, foot):
+    assert one(f"walk to(1,0,0) during 2 {word}").first_foot == foot
+
+
+def test_sequence_later_walks_leave_out_from():
+    script = parse("walk from(0,0,0) to(1,0,0) during 2\nwalk to(1,0,3) during 3\n"
+                   "walk from(1,0,3) to(0,0,0) during 4 leftfirst\n")
+    assert [c.start for c in script.commands] == [(0.0, 0.0, 0.0), None, (1.0, 0.0, 3.0)]
+    assert [c.loc.line for c in script.commands] == [1, 2, 3]
+
+
+@pytest.mark.parametrize("clauses,timing", [
+    ("during 2", Timing(during=2.0)),
+    ("at 1.5", Timing(at=1.5)),
+    ("until 4", Timing(until=4.0)),
+    ("at 1 during 2", Timing(at=1.0, during=2.0)),
+    ("during 2 at 1", Timing(at=1.0, during=2.0)),
+    ("at 1 until 4", Timing(at=1.0, until=4.0)),
+    ("until 4 during 3", Timing(until=4.0, during=3.0)),
+    ("until 3 during 3", Timing(until=3.0, during=3.0)),
+    ("at 0 during 1", Timing(at=0.0, during=1.0)),
+    ("at0during1", Timing(at=0.0, during=1.0)),
+])
+def test_walk_timing_combinations(clauses, timing):
+    assert one(f"walk to(1,0,0) {clauses}").timing == timing
+
+
+def test_timing_locations():
+    t = one("walk to(1,0,0) at 1  until   4").timing
+    assert (t.loc_at, t.loc_until, t.loc_during) == (Loc(1, 16), Loc(1, 22), None)
+
+
+# -- anchors -----------------------------------------------------------------------------
+
+@pytest.mark.parametrize("clause,field,anchor", [
+    ('at marker("cue")', "at", Anchor("marker", "cue", "time", 0.0)),
+    ('until marker("door")', "until", Anchor("marker", "door", "time", 0.0)),
+    ('during strip("narration")', "during", Anchor("strip", "narration", "span", 0.0)),
+    ('at strip("music")', "at", Anchor("strip", "music", "start", 0.0)),
+    ('until strip("music")', "until", Anchor("strip", "music", "end", 0.0)),
+    ('at marker("cue") + 0.5', "at", Anchor("marker", "cue", "time", 0.5)),
+    ('at marker("cue")+0.5', "at", Anchor("marker", "cue", "time", 0.5)),
+    ('at marker("cue") - 1.25', "at", Anchor("marker", "cue", "time", -1.25)),
+    ('until marker("cue")-.5', "until", Anchor("marker", "cue", "time", -0.5)),
+    ('at strip("s") + 0.5', "at", Anchor("strip", "s", "start", 0.5)),
+    ('until strip("s") - 2', "until", Anchor("strip", "s", "end", -2.0)),
+    ('at marker("cue") + 0', "at", Anchor("marker", "cue", "time", 0.0)),
+    ('AT MARKER("Cue")', "at", Anchor("marker", "Cue", "time", 0.0)),
+])
+def test_anchors(clause, field, anchor):
+    timing = one(f"walk to(1,0,0) {clause}").timing
+    assert getattr(timing, field) == anchor
+
+
+def test_anchor_names_keep_case_spaces_and_escapes():
+    t = one(r'walk to(1,0,0) at marker("Door \"slam\" \\ 2") until strip("  ü  ")').timing
+    assert t.at.name == 'Door "slam" \\ 2'
+    assert t.until.name == "  ü  "
+
+
+def test_anchor_with_numeric_duration_or_end():
+    t = one('walk to(1,0,0) at marker("cue") during 3').timing
+    assert t == Timing(at=Anchor("marker", "cue"), during=3.0)
+    t = one('walk to(1,0,0) at 1 until marker("door") + 0.5').timing
+    assert t == Timing(at=1.0, until=Anchor("marker", "door", offset=0.5))
+    t = one('walk to(1,0,0) until strip("s") during 2').timing
+    assert t == Timing(until=Anchor("strip", "s", "end"), during=2.0)
+
+
+def test_anchor_locations():
+    t = one('walk to(1,0,0) at marker("a") until strip("b")').timing
+    assert t.at.loc == Loc(1, 19) and t.loc_at == Loc(1, 16)
+    assert t.until.loc == Loc(1, 37) and t.loc_until == Loc(1, 31)
+
+
+def test_beat_steps():
+    walk = one('walk to(4,0,0) during 4 steps on markers("beat*")')
+    assert walk.beats == BeatSteps("beat*")
+    assert walk.beats.loc == Loc(1, 25)
+    walk = one('walk to(4,0,0) STEPS ON MARKERS ( "Beat [0-9]?" ) at 1')
+    assert walk.beats == BeatSteps("Beat [0-9]?") and walk.timing == Timing(at=1.0)
+
+
+# -- turn --------------------------------------------------------------------------------
+
+def test_turn_right_after_walk_sets_end_facing():
+    script = parse("walk to(1,0,0) during 2\nturn.to(-1,0,0.5)\nwait 1")
+    assert script.commands[0].end_facing == (-1.0, 0.0, 0.5)
+    assert script.commands[0].loc_facing == Loc(2, 1)
+    assert isinstance(script.commands[1], Wait)
+
+
+@pytest.mark.parametrize("clauses,timing,foot", [
+    ("during1.5", Timing(during=1.5), None),
+    ("during 1.5 leftfirst", Timing(during=1.5), "left"),
+    ("at 3 during 1", Timing(at=3.0, during=1.0), None),
+    ("until 12", Timing(until=12.0), None),
+    ("at 3 until 4 rightfirst", Timing(at=3.0, until=4.0), "right"),
+    ('during strip("turn")', Timing(during=Anchor("strip", "turn", "span")), None),
+    ('until marker("look")', Timing(until=Anchor("marker", "look")), None),
+])
+def test_turn_with_clauses_is_a_standalone_turn(clauses, timing, foot):
+    script = parse(f"walk to(1,0,0) during 2\nturn.to(0,0,1) {clauses}")
+    assert script.commands[0].end_facing is None
+    assert script.commands[1] == Turn((0.0, 0.0, 1.0), timing, foot)
+    assert script.commands[1].loc == Loc(2, 1)
+    assert script.commands[1].loc_facing == Loc(2, 8)
+
+
+def test_standalone_turns_not_after_a_walk():
+    script = parse("turn.to(1,0,0) during 1\nwait 1\nturn.to(0,0,-1) during 2")
+    assert script.commands == (Turn((1.0, 0.0, 0.0), Timing(during=1.0)),
+                               Wait(Timing(during=1.0)),
+                               Turn((0.0, 0.0, -1.0), Timing(during=2.0)))
+
+
+def test_turn_after_attached_turn_is_standalone():
+    script = parse("walk to(1,0,0) during 2\nturn.to(0,0,1)\nturn.to(1,0,0) during 1")
+    assert script.commands[0].end_facing == (0.0, 0.0, 1.0)
+    assert script.commands[1] == Turn((1.0, 0.0, 0.0), Timing(during=1.0))
+
+
+def test_facing_is_kept_as_written():
+    assert parse("walk to(1,0,0)\nturn.to(0,0,5)").commands[0].end_facing == (0.0, 0.0, 5.0)
+
+
+# -- wait --------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("text,timing", [
+    ("wait 2", Timing(during=2.0)),
+    ("wait2.5", Timing(during=2.5)),
+    ("wait during 2", Timing(during=2.0)),
+    ('wait during strip("x")', Timing(during=Anchor("strip", "x", "span"))),
+    ('wait until marker("x")', Timing(until=Anchor("marker", "x"))),
+    ("wait until 7", Timing(until=7.0)),
+    ('wait at marker("x") during 2', Timing(at=Anchor("marker", "x"), during=2.0)),
+    ("wait at 1 until 2", Timing(at=1.0, until=2.0)),
+    ("wait 1 until 2", Timing(until=2.0, during=1.0)),
+    ("WAIT 3", Timing(during=3.0)),
+])
+def test_wait_forms(text, timing):
+    wait = one(text)
+    assert wait == Wait(timing) and wait.loc == Loc(1, 1)
+
+
+# -- formatter ---------------------------------------------------------------------------
+
+def test_format_seed_is_canonical():
+    assert format_script(SEED_SCRIPT) == (
+        "walk from(-5.0, 0.0, 0.0) to(5.0, 0.0, 0.0) during 10.0 rightfirst\n"
+        "turn.to(0.0, 0.0, 1.0)\n")
+
+
+def test_format_every_construct():
+    text = ('walk to(1,0,0) at marker("a \\"b\\"") - 0.5 until strip("s") leftfirst '
+            'steps on markers("beat*")\n'
+            'turn.to(0,0,1) during strip("t")\n'
+            "wait 2\n"
+            "wait at 1 until 3\n")
+    out = format_script(parse(text))
+    assert out == ('walk to(1.0, 0.0, 0.0) at marker("a \\"b\\"") - 0.5 until strip("s") '
+                   'leftfirst steps on markers("beat*")\n'
+                   'turn.to(0.0, 0.0, 1.0) during strip("t")\n'
+                   "wait 2.0\n"
+                   "wait at 1.0 until 3.0\n")
+    assert parse(out) == parse(text)
+
+
+def test_format_empty_script():
+    assert format_script(Script(())) == ""
+
+
+@pytest.mark.parametrize("script", [
+    Script((Turn((0.0, 0.0, 1.0)),)),
+    Script((Wait(),)),
+    Script((Walk(to=(math.nan, 0.0, 0.0)),)),
+    Script((Walk(to=(1.0, 0.0, 0.0), timing=Timing(at=Anchor("marker", "a\nb"))),)),
+    Script((Walk(to=(1.0, 0.0, 0.0), timing=Timing(during=Anchor("marker", "a"))),)),
+    Script((Walk(to=(1.0, 0.0, 0.0), timing=Timing(at=Anchor("strip", "a", "end"))),)),
+    Script((Walk(to=(1.0, 0.0, 0.0),
+                 timing=Timing(during=Anchor("strip", "a", "span", 1.0))),)),
+    Script((Walk(to=(1.0, 0.0, 0.0), first_foot="middle"),)),
+])
+def test_format_refuses_what_cannot_be_written(script):
+    with pytest.raises(ValueError):
+        format_script(script)
+
+
+# Strategies that build valid Scripts (what parse() accepts).
+coord = st.floats(-10000, 10000, allow_nan=False)
+seconds = st.floats(0, 1e6, allow_nan=False)
+positive = st.floats(1e-6, 1e6, allow_nan=False)
+offset = st.floats(-100, 100, allow_nan=False)
+name = st.text(st.characters(exclude_characters="\n", exclude_categories=("Cs",)),
+               min_size=1, max_size=12)
+position = st.tuples(coord, st.just(0.0), coord)
+direction = st.tuples(coord, st.just(0.0), coord).filter(lambda v: math.hypot(v[0], v[2]) > 0)
+foot = st.sampled_from([None, "left", "right"])
+
+
+def anchor(edge):
+    kind = "strip" if edge in ("start", "end", "span") else "marker"
+    offs = st.just(0.0) if edge == "span" else offset
+    return st.builds(Anchor, st.just(kind), name, st.just(edge), offs)
+
+
+def time(edge_for_strip):
+    return st.one_of(seconds, anchor("time"), anchor(edge_for_strip))
+
+
+@st.composite
+def timings(draw, need_end=False):
+    during = st.one_of(positive, anchor("span"))
+    shape = draw(st.sampled_from(
+        (["d"], ["u"], ["a", "d"], ["a", "u"], ["u", "d"])
+        + (() if need_end else ([], ["a"]))))
+    kw = {}
+    if "a" in shape:
+        kw["at"] = draw(time("start"))
+    if "u" in shape:
+        kw["until"] = draw(time("end"))
+    if "d" in shape:
+        kw["during"] = draw(during if len(shape) == 1 else positive)
+    at, until, d = kw.get("at"), kw.get("until"), kw.get("during")
+    if isinstance(at, float) and isinstance(until, float) and until <= at:
+        kw["until"] = at + 1.0
+    if isinstance(until, float) and isinstance(d, float) and until < d:
+        kw["until"] = d
+    return Timing(**kw)
+
+
+walks = st.builds(Walk, to=position, start=st.none() | position, timing=timings(),
+                  first_foot=foot, end_facing=st.none() | direction,
+                  beats=st.none() | st.builds(BeatSteps, name))
+turns = st.builds(Turn, facing=direction, timing=timings(need_end=True), first_foot=foot)
+waits = st.builds(Wait, timing=timings(need_end=True))
+scripts = st.lists(st.one_of(walks, turns, waits), max_size=6).map(
+    lambda cs: Script(tuple(cs)))
+
+
+@settings(max_examples=60, deadline=None)
+@given(scripts)
+def test_format_parse_round_trip(script):
+    text = format_script(script)
+    assert parse(text) == script
+    assert format_script(parse(text)) == text
+
+
+@settings(max_examples=30, deadline=None)
+@given(scripts)
+def test_round_trip_keeps_command_lines(script):
+    parsed = parse(format_script(script))
+    lines = [c.loc.line for c in parsed.commands]
+    assert lines == sorted(set(lines)) and all(line >= 1 for line in lines)

@@ -277,8 +277,7 @@ class _LineParser:
             raise self.fail(first, f"expected a finite number after {after}, found "
                                    f"{tok.found()}: NaN and infinity are not allowed")
         if tok.kind != "num":
-            raise self.fail(tok if tok is not first else first,
-                            f"expected a number after {after}, found {tok.found()}{hint}")
+            raise self.fail(tok, f"expected a number after {after}, found {tok.found()}{hint}")
         text = first.text + tok.text if first is not tok else tok.text
         return sign * tok.value + 0.0, first, text   # + 0.0 turns -0.0 into 0.0
 
@@ -329,7 +328,7 @@ class _LineParser:
         return vec
 
     # -- clauses ------------------------------------------------------------------------
-    def anchor(self, kw: _Tok, edge: str, clause: _Tok) -> Anchor:
+    def anchor(self, kw: _Tok, edge: str) -> Anchor:
         """``marker("m")`` or ``strip("s")``, then an optional ``+ off`` / ``- off``."""
         kind = kw.value
         name = self.name(kw, f"{kind} name")
@@ -342,8 +341,7 @@ class _LineParser:
                 raise self.fail(nxt, f"expected a number after '{op.text}', found "
                                      f"{nxt.found()}")
             value, _, _ = self.number(f"'{op.text}'", " (an offset in seconds)")
-            offset = -value if op.value == "-" else value
-            offset += 0.0
+            offset = -value + 0.0 if op.value == "-" else value
             if edge == "span":
                 raise self.fail(op, "an offset cannot follow 'during strip(...)': the span is "
                                     "the strip's own start and end; write e.g. "
@@ -354,7 +352,7 @@ class _LineParser:
         """The value after ``at``/``until``: seconds >= 0 or an anchor."""
         tok = self.peek()
         if tok.is_word("marker", "strip"):
-            return self.anchor(self.take(), edge, clause)
+            return self.anchor(self.take(), edge)
         value, first, text = self.number(
             f"'{clause.text}'", " (seconds, or marker(\"name\") / strip(\"name\"))")
         if value < 0:
@@ -367,7 +365,7 @@ class _LineParser:
         after = after or f"'{clause.text}'"
         tok = self.peek()
         if tok.is_word("strip"):
-            return self.anchor(self.take(), "span", clause)
+            return self.anchor(self.take(), "span")
         if tok.is_word("marker"):
             raise self.fail(tok, f"expected a number or strip(\"name\") after {after}, found "
                                  f"'marker': a marker is an instant, not a span; use "
@@ -383,8 +381,8 @@ class _LineParser:
         markers = self.expect_word("markers", "'steps on'", "markers(\"pattern\")")
         return BeatSteps(self.name(markers, "marker name pattern"), kw.loc)
 
-    def clauses(self, command: str, timing: Dict[str, Tuple[Time, _Tok]],
-                head: Optional[_Tok] = None) -> Tuple[Timing, Optional[str], Optional[BeatSteps]]:
+    def clauses(self, command: str, timing: Dict[str, Tuple[Time, _Tok]]
+                ) -> Tuple[Timing, Optional[str], Optional[BeatSteps]]:
         """The clauses up to the end of the line, each at most once, in any order."""
         allowed = CLAUSES[command]
         first_foot: Optional[Tuple[str, _Tok]] = None
@@ -469,9 +467,10 @@ def _parse_walk(p: _LineParser, kw: _Tok) -> Walk:
     to_kw = p.take()
     if not to_kw.is_word("to"):
         after = "'from(...)'" if start is not None else "'walk'"
-        raise p.fail(to_kw, f"expected 'to(x, y, z)' after {after}, found {to_kw.found()}"
-                     + ("" if start is not None or not to_kw.kind == "word"
-                        else _suggest(to_kw.text, ("from", "to"))))
+        hint = _suggest(to_kw.text, ("to",) if start else ("from", "to")) \
+            if to_kw.kind == "word" else ""
+        raise p.fail(to_kw, f"expected 'to(x, y, z)' after {after}, found "
+                            f"{to_kw.found()}{hint}")
     to = p.position(to_kw)
     timing, first_foot, beats = p.clauses("walk", {})
     return Walk(to=to, start=start, timing=timing, first_foot=first_foot, beats=beats,
@@ -525,7 +524,7 @@ def parse(text: str) -> Script:
         if kw.is_word("turn"):
             facing, vec_loc, turn = _parse_turn(p, kw)
             if turn is None:
-                if last_walk_line == lineno - 1 and commands[-1].end_facing is None:
+                if last_walk_line == lineno - 1:       # the end facing of that walk
                     commands[-1] = replace(commands[-1], end_facing=facing, loc_facing=kw.loc)
                     continue
                 end = toks[-1]
@@ -575,10 +574,12 @@ def _time(clause: str, value: Time) -> str:
     if not isinstance(value, Anchor):
         return f"{clause} {_num(value)}"
     edge = {"at": "start", "until": "end", "during": "span"}[clause]
-    if value.kind not in ("marker", "strip") or (value.kind == "marker") == (clause == "during") \
+    if value.kind not in ("marker", "strip") or (value.kind == "marker" and clause == "during") \
             or value.edge != ("time" if value.kind == "marker" else edge):
         raise ValueError(f"cannot write {value!r} after '{clause}'")
     text = f"{clause} {value.kind}({_quote(value.name)})"
+    if value.offset != 0.0 and clause == "during":
+        raise ValueError(f"cannot write an offset on 'during strip(...)': {value!r}")
     if value.offset != 0.0:
         sign = "-" if value.offset < 0 else "+"
         text += f" {sign} {_num(abs(value.offset))}"
