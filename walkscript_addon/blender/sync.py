@@ -374,6 +374,19 @@ def _regenerate(obj, scene, markers, strips):
     return _gen.regenerate(obj, scene, markers=markers, strips=strips)
 
 
+def check_resolves(obj, scene) -> None:
+    """Raise ScriptError unless ``obj``'s stored script resolves and plans against the
+    scene's current markers and strips (nothing is written)."""
+    from ..core.pipeline import generate
+    inputs = stored_inputs(obj)
+    if inputs is None:
+        raise ValueError(f"{obj.name!r} is not a generated WalkScript character")
+    markers, strips = timeline_inputs(scene, inputs["text"])
+    generate(inputs["text"], height=float(inputs.get("height", 1.70)),
+             fps=float(inputs.get("fps", scene_fps(scene))), markers=markers, strips=strips,
+             default_first_foot=inputs.get("first_foot", "right"), with_motion=False)
+
+
 def resync(obj, scene) -> List[MovedAnchor]:
     """Regenerate ``obj``'s walk with the scene's current marker and strip times.
 
@@ -462,3 +475,56 @@ def unregister_handlers():
     _fingerprints.clear()
     _refs_cache.clear()
     last_errors.clear()
+
+
+# --------------------------------------------------------------------------------------
+# what the panel shows per command
+# --------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class CommandRow:
+    """One command of a generated walk as the Sync panel lists it."""
+    index: int
+    kind: str                    # 'walk' | 'turn' | 'wait'
+    line: int
+    anchors: Tuple[str, ...]     # e.g. ('during strip("narration")',)
+    start_frame: float           # as generated (scene time base now)
+    end_frame: float
+    moved: Tuple[str, ...]       # MovedAnchor.describe() of its anchors that moved
+
+
+_timeline_cache: Dict[str, object] = {}
+
+
+def _generated_timeline(inputs: dict):
+    """The Timeline the stored inputs resolve to (parse + resolve only: no planning)."""
+    key = json.dumps(inputs, sort_keys=True)
+    tl = _timeline_cache.get(key)
+    if tl is None:
+        from ..core.figure import Figure
+        from ..core.timeline import resolve
+        tl = resolve(parse(inputs["text"]), Figure(float(inputs.get("height", 1.70))),
+                     _stored_markers(inputs), _stored_strips(inputs),
+                     inputs.get("first_foot", "right"))
+        if len(_timeline_cache) > 32:
+            _timeline_cache.clear()
+        _timeline_cache[key] = tl
+    return tl
+
+
+def command_rows(obj, scene) -> List[CommandRow]:
+    """Per command of ``obj``'s generated script: its anchors, frames and what moved."""
+    inputs = stored_inputs(obj)
+    if inputs is None:
+        return []
+    timeline = _generated_timeline(inputs)
+    refs = _references_of_text(inputs["text"])
+    moved = moved_anchors(obj, scene)
+    rows = []
+    for tc in timeline.commands:
+        mine = tuple(r.text for r in refs if r.command == tc.index)
+        mv = tuple(m.describe(scene) for m in moved if m.ref.command == tc.index)
+        rows.append(CommandRow(tc.index, tc.kind, tc.line, mine,
+                               seconds_to_frame(scene, tc.start),
+                               seconds_to_frame(scene, tc.end), mv))
+    return rows

@@ -1,9 +1,179 @@
-"""Placeholder committed by the lead so registration can list this module; its owner fills it."""
+"""Timeline Sync UI: the Re-sync operator, the Live Sync toggle and the Sync child panel.
+
+The panel sits under the WalkScript panel of the 3D viewport's sidebar and lists, per
+command of the character's generated script, what it is anchored to (markers, strips,
+beat markers), its start/end frames as generated, and a warning when an anchor moved
+since the walk was generated. Re-sync regenerates through the extension's one generate
+worker; Live Sync (a scene setting) does it from a depsgraph handler by itself.
+"""
+from __future__ import annotations
+
+import bpy
+from bpy.props import BoolProperty, StringProperty
+
+from ..core.errors import ScriptError
+from . import sync
+
+PARENT_PANEL = "VIEW3D_PT_walkscript"   # the WalkScript sidebar panel (panels.py)
+
+
+def _character(context, name: str = ""):
+    """The character an operator/panel works on: ``name``; else the active object when it
+    is a generated armature; else the scene's character setting; else the first one."""
+    scene = context.scene
+    chars = sync.generated_characters(scene)
+    if name:
+        for o in chars:
+            if o.name == name:
+                return o
+        return None
+    active = context.active_object
+    if active is not None and active in chars:
+        return active
+    settings = getattr(scene, "walkscript", None)
+    wanted = getattr(settings, "character", "") if settings is not None else ""
+    for o in chars:
+        if o.name == wanted or o.get("walkscript_owner") == wanted:
+            return o
+    return chars[0] if chars else None
+
+
+class WALKSCRIPT_OT_resync(bpy.types.Operator):
+    """Regenerate walks whose markers or strips moved since they were generated"""
+    bl_idname = "walkscript.resync"
+    bl_label = "Re-sync"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    character: StringProperty(
+        name="Character",
+        description="Armature object to re-sync; empty: every character whose anchors moved")
+    force: BoolProperty(
+        name="Even If Nothing Moved", default=False,
+        description="Regenerate with the current timeline even when no anchor moved")
+
+    def execute(self, context):
+        scene = context.scene
+        if self.character:
+            obj = _character(context, self.character)
+            if obj is None:
+                names = ", ".join(o.name for o in sync.generated_characters(scene)) or "none"
+                self.report({'ERROR'}, f"no generated character {self.character!r} in scene "
+                                       f"{scene.name!r} (characters: {names})")
+                return {'CANCELLED'}
+            targets = [obj]
+        else:
+            targets = sync.generated_characters(scene)
+        if not self.force:
+            targets = [o for o in targets if sync.moved_anchors(o, scene)]
+        if not targets:
+            self.report({'INFO'}, "nothing to re-sync: no anchor moved")
+            return {'CANCELLED'}
+        # resolve every target against the new times before touching anything, so that one
+        # bad anchor leaves the whole scene as it was
+        try:
+            for obj in targets:
+                sync.check_resolves(obj, scene)
+        except ScriptError as err:
+            self.report({'ERROR'}, f"{obj.name}: {err}")
+            return {'CANCELLED'}
+        done = []
+        for obj in targets:
+            name = obj.name
+            moved = sync.resync(obj, scene)
+            sync.last_errors.pop(name, None)
+            done.append(f"{name} ({len(moved)} moved)" if moved else name)
+        self.report({'INFO'}, "re-synced " + ", ".join(done))
+        return {'FINISHED'}
+
+
+def _live_sync_update(self, context):
+    if self.walkscript_live_sync:
+        sync.live_sync_check(self)
+
+
+class WALKSCRIPT_PT_sync(bpy.types.Panel):
+    bl_label = "Timeline Sync"
+    bl_idname = "WALKSCRIPT_PT_sync"
+    bl_space_type = 'VIEW_3D'
+    bl_region_type = 'UI'
+    bl_category = "WalkScript"
+    bl_parent_id = PARENT_PANEL
+
+    def draw(self, context):
+        layout = self.layout
+        scene = context.scene
+        layout.prop(scene, sync.LIVE_SYNC_PROP)
+        obj = _character(context)
+        if obj is None:
+            layout.label(text="No generated character in this scene", icon='INFO')
+            return
+        err = sync.last_errors.get(obj.name)
+        if err:
+            box = layout.box()
+            box.alert = True
+            box.label(text="Live Sync failed:", icon='ERROR')
+            for part in _wrap(err):
+                box.label(text=part)
+        try:
+            rows = sync.command_rows(obj, scene)
+        except (ScriptError, ValueError, KeyError) as e:  # stored inputs that no longer resolve
+            layout.label(text=f"{obj.name}: {e}", icon='ERROR')
+            return
+        col = layout.column(align=True)
+        col.label(text=obj.name, icon='ARMATURE_DATA')
+        any_moved = False
+        for row in rows:
+            box = col.box()
+            head = box.row()
+            head.label(text=f"{row.index + 1}. {row.kind}  (line {row.line})",
+                       icon='ERROR' if row.moved else 'BLANK1')
+            head.label(text=f"frames {row.start_frame:.6g} - {row.end_frame:.6g}")
+            for a in row.anchors:
+                box.label(text=a, icon='MARKER_HLT' if "marker" in a else 'SEQUENCE')
+            for m in row.moved:
+                any_moved = True
+                r = box.row()
+                r.alert = True
+                r.label(text="moved: " + m.split(": ", 2)[-1], icon='TIME')
+        if not any(row.anchors for row in rows):
+            layout.label(text="The script has no timeline anchors")
+        sub = layout.row()
+        sub.alert = any_moved
+        op = sub.operator(WALKSCRIPT_OT_resync.bl_idname, icon='FILE_REFRESH')
+        op.character = obj.name
+        op.force = not any_moved
+
+
+def _wrap(text: str, width: int = 48):
+    words, line, out = text.split(), "", []
+    for w in words:
+        if line and len(line) + 1 + len(w) > width:
+            out.append(line)
+            line = w
+        else:
+            line = f"{line} {w}" if line else w
+    if line:
+        out.append(line)
+    return out
+
+
+classes = (WALKSCRIPT_OT_resync, WALKSCRIPT_PT_sync)
 
 
 def register():
-    pass
+    setattr(bpy.types.Scene, sync.LIVE_SYNC_PROP, BoolProperty(
+        name="Live Sync", default=False, update=_live_sync_update,
+        description="Regenerate a walk by itself as soon as a marker or strip it is "
+                    "anchored to moves"))
+    # without the WalkScript panel (it failed to register) the sync panel stands alone
+    WALKSCRIPT_PT_sync.bl_parent_id = PARENT_PANEL if hasattr(bpy.types, PARENT_PANEL) else ""
+    for cls in classes:
+        bpy.utils.register_class(cls)
+    sync.register_handlers()
 
 
 def unregister():
-    pass
+    sync.unregister_handlers()
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)
+    delattr(bpy.types.Scene, sync.LIVE_SYNC_PROP)
