@@ -178,8 +178,9 @@ def _tokenize_line(line: str, lineno: int) -> List[_Tok]:
                                                and line[i + 1].isascii()):
             text = _NUMBER.match(line, i).group()
             if not _NUMBER_OK.fullmatch(text):
-                raise ScriptError(f"bad number {text!r}: expected digits with at most one "
-                                  f"'.' and, after an 'e', an exponent", lineno, col)
+                problem = ("a number has at most one '.'" if text.count(".") > 1 else
+                           "expected digits after the exponent's 'e'")
+                raise ScriptError(f"bad number {text!r}: {problem}", lineno, col)
             value = float(text)
             if math.isinf(value):
                 raise ScriptError(f"number {text!r} is too large: it overflows to infinity",
@@ -214,9 +215,10 @@ def _read_string(line: str, i: int, lineno: int) -> Tuple[str, int]:
             return "".join(out), j + 1
         if ch == "\\":
             nxt = line[j + 1:j + 2]
+            if nxt == "":
+                break                       # a '\' at the end of the line: unterminated
             if nxt not in ('"', "\\"):
-                escape = "\\" + nxt
-                raise ScriptError(f"unknown escape {escape!r} in a string: only \\\" and "
+                raise ScriptError(f"unknown escape '\\{nxt}' in a string: only \\\" and "
                                   f"\\\\ are allowed", lineno, j + 1)
             out.append(nxt)
             j += 2
@@ -424,7 +426,9 @@ class _LineParser:
         if tok.is_word("turn"):
             return (f"expected a clause ({names}) or end of line, found 'turn': turn.to(...) "
                     f"goes on its own line")
-        if tok.is_word("from", "to") and command == "walk":
+        if tok.is_word("to") and command == "walk":
+            return "a walk has one 'to(...)'; found a second one"
+        if tok.is_word("from") and command == "walk":
             return (f"'{tok.text}(...)' must come right after 'walk', before the clauses: "
                     f"write walk from(x, y, z) to(x, y, z) ...")
         if tok.kind == "word" and tok.value in ALL_CLAUSES:
@@ -502,6 +506,11 @@ def _parse_wait(p: _LineParser, kw: _Tok) -> Wait:
     return Wait(parsed, loc=kw.loc)
 
 
+_LONE_TURN = ("a turn on its own needs a duration: expected 'during T' or 'until T' after "
+              "turn.to(...), found end of line (to set a walk's end facing instead, put "
+              "turn.to(...) with no clauses on the line right after the walk)")
+
+
 def parse(text: str) -> Script:
     """Parse script text. Raises ScriptError (only) on bad input.
 
@@ -523,24 +532,19 @@ def parse(text: str) -> Script:
             continue
         if kw.is_word("turn"):
             facing, vec_loc, turn = _parse_turn(p, kw)
-            if turn is None:
-                if last_walk_line == lineno - 1:       # the end facing of that walk
-                    commands[-1] = replace(commands[-1], end_facing=facing, loc_facing=kw.loc)
-                    continue
-                end = toks[-1]
-                raise p.fail(end, "a turn on its own needs a duration: expected 'during T' or "
-                                  "'until T' after turn.to(...), found end of line (to set a "
-                                  "walk's end facing, put turn.to(...) with no clauses on the "
-                                  "line right after the walk)")
-            if turn.timing.during is None and turn.timing.until is None:
-                end = toks[-1]
-                raise p.fail(end, "a turn on its own needs a duration: expected 'during T' or "
-                                  "'until T' after turn.to(...), found end of line")
+            if turn is None and last_walk_line == lineno - 1:   # that walk's end facing
+                commands[-1] = replace(commands[-1], end_facing=facing, loc_facing=kw.loc)
+                continue
+            if turn is None or (turn.timing.during is None and turn.timing.until is None):
+                raise p.fail(toks[-1], _LONE_TURN)
             commands.append(turn)
         elif kw.is_word("wait"):
             commands.append(_parse_wait(p, kw))
         else:
-            hint = _suggest(kw.text, COMMANDS) if kw.kind == "word" else ""
+            if kw.kind == "word" and kw.value in ALL_CLAUSES + ("from", "to"):
+                hint = ": a clause goes after its command, on the same line"
+            else:
+                hint = _suggest(kw.text, COMMANDS) if kw.kind == "word" else ""
             raise p.fail(kw, f"expected a command (walk, turn.to or wait), found "
                              f"{kw.found()}{hint}")
         last_walk_line = None
