@@ -1,0 +1,148 @@
+"""A generated character in the .blend: what belongs to it, its stored inputs, removal.
+
+Every datablock the generator makes carries the custom property ``walkscript_owner`` =
+the character's name (and ``walkscript_role``). The armature object also carries
+``walkscript_inputs``: the JSON of everything the core needs to generate it again
+(text, height, fps, markers, strips, first_foot, text_block), and
+``walkscript_schedule``: the resolved schedule the panel shows.
+
+Removal deletes only tagged datablocks, and only those that nothing else uses, so the
+user's own objects, meshes and materials are never touched (a user object that was put
+into a generated collection is moved to the collection's parent first).
+"""
+from __future__ import annotations
+
+import json
+from typing import Dict, List, Optional
+
+import bpy
+
+OWNER_KEY = "walkscript_owner"
+ROLE_KEY = "walkscript_role"
+INPUTS_KEY = "walkscript_inputs"
+SCHEDULE_KEY = "walkscript_schedule"
+
+# bpy.data collections the generator creates datablocks in
+_DATA_KINDS = ("objects", "meshes", "materials", "armatures", "actions", "collections")
+
+
+def tag(id_data, owner: str, role: str):
+    id_data[OWNER_KEY] = owner
+    id_data[ROLE_KEY] = role
+    return id_data
+
+
+def owner_of(id_data) -> Optional[str]:
+    value = id_data.get(OWNER_KEY)
+    return value if isinstance(value, str) else None
+
+
+def owned(owner: str, kind: str) -> List[bpy.types.ID]:
+    """Datablocks of ``bpy.data.<kind>`` tagged as generated for ``owner``."""
+    return [d for d in getattr(bpy.data, kind) if d.get(OWNER_KEY) == owner and d.library is None]
+
+
+def find_armature(owner: str, scene=None) -> Optional[bpy.types.Object]:
+    """The generated armature object of character ``owner`` (in ``scene`` if given)."""
+    for obj in owned(owner, "objects"):
+        if obj.type == 'ARMATURE' and obj.get(ROLE_KEY) == "armature":
+            if scene is None or scene.objects.get(obj.name) is obj:
+                return obj
+    return None
+
+
+def characters(scene) -> List[bpy.types.Object]:
+    """Generated armatures in ``scene``, by name."""
+    return sorted((o for o in scene.objects
+                   if o.type == 'ARMATURE' and o.get(ROLE_KEY) == "armature"
+                   and INPUTS_KEY in o.keys()), key=lambda o: o.name)
+
+
+def inputs_of(obj) -> dict:
+    raw = obj.get(INPUTS_KEY)
+    if raw is None:
+        raise ValueError(f"{obj.name!r} is not a generated WalkScript character "
+                         f"(no {INPUTS_KEY!r} property)")
+    return json.loads(raw)
+
+
+def schedule_of(obj) -> list:
+    raw = obj.get(SCHEDULE_KEY) if obj is not None else None
+    return json.loads(raw) if raw else []
+
+
+def generated_for(obj):
+    """Generated(script, timeline, plan, motion) of a generated armature, re-run by the
+    core on the inputs stored on it (so it is exactly what was keyed)."""
+    from ..core.pipeline import generate
+    inp = inputs_of(obj)
+    return generate(inp["text"], height=float(inp["height"]), fps=float(inp["fps"]),
+                    markers={k: float(v) for k, v in inp.get("markers", {}).items()},
+                    strips={k: (float(v[0]), float(v[1]))
+                            for k, v in inp.get("strips", {}).items()},
+                    default_first_foot=inp["first_foot"])
+
+
+def counts() -> Dict[str, int]:
+    """Datablock counts of the kinds the generator touches (tests use it for leaks)."""
+    kinds = _DATA_KINDS + ("images", "texts", "cameras", "lights", "worlds", "scenes")
+    return {k: len(getattr(bpy.data, k)) for k in kinds}
+
+
+def remove(owner: str) -> int:
+    """Delete character ``owner``'s generated datablocks. Returns how many went."""
+    colls = owned(owner, "collections")
+    coll_set = set(c.name for c in colls)
+    # user objects placed inside a generated collection move to that collection's parent
+    for coll in colls:
+        for obj in list(coll.objects):
+            if obj.get(OWNER_KEY) != owner:
+                parent = _parent_collection(coll, coll_set)
+                if parent is not None and parent.objects.get(obj.name) is None:
+                    parent.objects.link(obj)
+                coll.objects.unlink(obj)
+        for child in list(coll.children):
+            if child.get(OWNER_KEY) != owner:
+                parent = _parent_collection(coll, coll_set)
+                if parent is not None and parent.children.get(child.name) is None:
+                    parent.children.link(child)
+                coll.children.unlink(child)
+    n = 0
+    objs = owned(owner, "objects")
+    if objs:
+        bpy.data.batch_remove(objs)
+        n += len(objs)
+    if colls:
+        bpy.data.batch_remove(colls)
+        n += len(colls)
+    # data: only what nothing else uses any more (a user's linked duplicate keeps its mesh)
+    for kind in ("actions", "armatures", "meshes", "materials"):
+        gone = [d for d in owned(owner, kind) if d.users == 0 or
+                (d.users == 1 and d.use_fake_user)]
+        if gone:
+            bpy.data.batch_remove(gone)
+            n += len(gone)
+    return n
+
+
+def _parent_collection(coll, generated_names):
+    """The nearest collection above ``coll`` that is not generated (a scene collection
+    at the latest), or None when ``coll`` is linked into no scene."""
+    for scene in bpy.data.scenes:
+        path = _path_to(scene.collection, coll)
+        if path is not None:
+            for anc in reversed(path):
+                if anc is scene.collection or anc.name not in generated_names:
+                    return anc
+    return None
+
+
+def _path_to(root, target):
+    """Collections from ``root`` down to (not including) ``target``, or None."""
+    for child in root.children:
+        if child == target:
+            return [root]
+        sub = _path_to(child, target)
+        if sub is not None:
+            return [root] + sub
+    return None

@@ -1,0 +1,165 @@
+"""The one worker behind Generate Walk, the batch script and re-sync.
+
+``generate_walk`` runs the whole core pipeline (parse, resolve, plan, motion) and builds
+every array it will key BEFORE it touches the scene, so a ScriptError (or any other
+failure of the core) leaves the scene exactly as it was. Then it replaces the
+character's generated data: one collection ``<name>`` (linked to the scene) holding the
+armature and its segment meshes, a child collection ``<name>.footprints`` with the
+footprint empties, one action ``<name>.walk``.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from typing import Callable, List, Mapping, Optional, Tuple
+
+import bpy
+import numpy as np
+
+from ..core.errors import ScriptError
+from ..core.pipeline import Generated, generate
+from ..core.rig import load_rig
+from . import armature, character, footprints, keyframes
+from .space import scene_fps, seconds_to_frame
+
+Report = Callable[[set, str], None]
+
+
+@dataclass
+class WalkResult:
+    armature: bpy.types.Object
+    generated: Generated
+    action: bpy.types.Action
+    collection: bpy.types.Collection
+    footprints: List[bpy.types.Object]
+    frame_start: float          # frame of t = 0
+    frame_end: float            # frame of the script's end (may be fractional)
+    schedule: list              # per command: see schedule()
+
+
+def _scene_and_context(scene_or_context):
+    if isinstance(scene_or_context, bpy.types.Scene):
+        scene = scene_or_context
+        ctx = bpy.context
+        if ctx.scene != scene:
+            raise ValueError(f"scene {scene.name!r} is not the context's scene "
+                             f"({ctx.scene.name!r}); pass a context whose scene it is")
+        return scene, ctx
+    return scene_or_context.scene, scene_or_context
+
+
+def timeline_of_scene(scene, text: str) -> Tuple[dict, dict]:
+    """The scene's markers and strips in seconds, from the sync module (H7's reader),
+    which also checks that the marker names the script uses are unambiguous."""
+    from . import sync
+    if hasattr(sync, "timeline_inputs"):
+        return sync.timeline_inputs(scene, text)
+    return sync.scene_markers(scene), sync.scene_strips(scene)
+
+
+def schedule(gen: Generated, scene) -> list:
+    """Per command: index, kind, line, start/end seconds and frames, footstep count."""
+    steps = {}
+    for fp in gen.plan.footprints:
+        if fp.command >= 0:
+            steps[fp.command] = steps.get(fp.command, 0) + 1
+    rows = []
+    for tc in gen.timeline.commands:
+        rows.append({
+            "index": tc.index, "kind": tc.kind, "line": tc.line,
+            "start": tc.start, "end": tc.end,
+            "start_frame": float(seconds_to_frame(scene, tc.start)),
+            "end_frame": float(seconds_to_frame(scene, tc.end)),
+            "steps": steps.get(tc.index, 0),
+            "anchors": list(tc.anchors),
+        })
+    return rows
+
+
+def generate_walk(scene_or_context, text: str, *, name: str = "walker", height: float = 1.70,
+                  first_foot: str = "right", markers: Optional[Mapping[str, float]] = None,
+                  strips: Optional[Mapping[str, Tuple[float, float]]] = None,
+                  text_block: str = "", report: Optional[Report] = None) -> WalkResult:
+    """Generate (or regenerate) character ``name`` walking ``text`` in the scene.
+
+    markers/strips: seconds from frame_start; None reads them from the scene.
+    Raises ScriptError (scene untouched) for a bad script or an infeasible walk.
+    """
+    scene, context = _scene_and_context(scene_or_context)
+    name = (name or "").strip()
+    if not name:
+        raise ValueError("the character needs a name")
+    if first_foot not in ("left", "right"):
+        raise ValueError(f"first foot must be 'left' or 'right', not {first_foot!r}")
+    if not (isinstance(height, (int, float)) and math.isfinite(height) and height > 0):
+        raise ValueError(f"figure height must be a positive number of metres, not {height!r}")
+    fps = scene_fps(scene)
+
+    # ---- everything that can fail on the input, before the scene is touched ----
+    if markers is None or strips is None:
+        scene_m, scene_s = timeline_of_scene(scene, text)
+        markers = scene_m if markers is None else markers
+        strips = scene_s if strips is None else strips
+    markers = {str(k): float(v) for k, v in markers.items()}
+    strips = {str(k): (float(v[0]), float(v[1])) for k, v in strips.items()}
+    gen = generate(text, height=float(height), fps=fps, markers=markers, strips=strips,
+                   default_first_foot=first_foot)
+    rig = load_rig(float(height))
+    motion = gen.motion
+    channels = armature.motion_channels(rig, motion)
+    frames = seconds_to_frame(scene, np.asarray(motion.times, dtype=float))
+    rows = schedule(gen, scene)
+    inputs = {"text": text, "height": float(height), "fps": fps, "markers": markers,
+              "strips": {k: [v[0], v[1]] for k, v in strips.items()},
+              "first_foot": first_foot, "text_block": text_block or ""}
+
+    # ---- replace the character ----
+    if context.object is not None and context.object.mode != 'OBJECT':
+        bpy.ops.object.mode_set(mode='OBJECT')
+    character.remove(name)
+
+    coll = character.tag(bpy.data.collections.new(name), name, "collection")
+    scene.collection.children.link(coll)
+    fp_coll = character.tag(bpy.data.collections.new(f"{name}.footprints"), name, "footprints")
+    coll.children.link(fp_coll)
+
+    arm_obj = armature.build(context, name, rig, coll)
+    armature.check_rest(arm_obj, rig)
+    armature.build_segments(name, rig, arm_obj, coll)
+
+    action, bag = keyframes.new_action(arm_obj, f"{name}.walk")
+    character.tag(action, name, "action")
+    keyframes.write_channels(bag, frames, channels)
+
+    fps_objs = footprints.build(name, gen.plan, rig, scene, fp_coll, arm_obj)
+
+    arm_obj[character.INPUTS_KEY] = json.dumps(inputs)
+    arm_obj[character.SCHEDULE_KEY] = json.dumps(rows)
+
+    end_frame = float(seconds_to_frame(scene, gen.timeline.end))
+    last_key = int(math.ceil(float(frames[-1]) - 1e-6))
+    if scene.frame_end < last_key:
+        scene.frame_end = last_key
+
+    if report is not None:
+        steps = len(gen.plan.footprints)
+        report({'INFO'}, f"{name}: {len(gen.timeline.commands)} command(s), {steps} footprints, "
+                         f"frames {scene.frame_start}..{end_frame:.6g}")
+    return WalkResult(arm_obj, gen, action, coll, fps_objs, float(scene.frame_start),
+                      end_frame, rows)
+
+
+def regenerate(obj, scene, *, markers=None, strips=None, report=None) -> WalkResult:
+    """Generate character ``obj`` again from its stored inputs (new markers/strips if given)."""
+    inp = character.inputs_of(obj)
+    owner = character.owner_of(obj) or obj.name
+    return generate_walk(scene, inp["text"], name=owner, height=float(inp["height"]),
+                         first_foot=inp["first_foot"],
+                         markers=markers if markers is not None else inp.get("markers", {}),
+                         strips=strips if strips is not None else
+                         {k: tuple(v) for k, v in inp.get("strips", {}).items()},
+                         text_block=inp.get("text_block", ""), report=report)
+
+
+__all__ = ["WalkResult", "generate_walk", "regenerate", "schedule", "ScriptError"]

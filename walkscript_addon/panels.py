@@ -1,0 +1,71 @@
+"""The WalkScript tab of the 3D viewport's sidebar.
+
+``PARENT_PANEL`` is the bl_idname other modules use as ``bl_parent_id`` to add their own
+sub-panels (the timeline sync panel does).
+"""
+import bpy
+
+PARENT_PANEL = "WALKSCRIPT_PT_main"
+
+
+class WALKSCRIPT_PT_main(bpy.types.Panel):
+    bl_idname = PARENT_PANEL
+    bl_label = "WalkScript"
+    bl_space_type = 'VIEW_3D'
+    bl_region_type = 'UI'
+    bl_category = "WalkScript"
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.scene.walkscript
+        row = layout.row(align=True)
+        row.prop(settings, "text", text="")
+        row.operator("walkscript.new_seed_text", text="", icon='FILE_NEW')
+        col = layout.column()
+        col.use_property_split = True
+        col.use_property_decorate = False
+        col.prop(settings, "height")
+        col.prop(settings, "first_foot")
+        col.prop(settings, "character")
+        layout.operator("walkscript.generate_walk", icon='ARMATURE_DATA')
+        layout.operator("walkscript.reset_defaults", emboss=False, icon='LOOP_BACK')
+
+
+class WALKSCRIPT_PT_schedule(bpy.types.Panel):
+    bl_idname = "WALKSCRIPT_PT_schedule"
+    bl_label = "Schedule"
+    bl_space_type = 'VIEW_3D'
+    bl_region_type = 'UI'
+    bl_category = "WalkScript"
+    bl_parent_id = PARENT_PANEL
+
+    def draw(self, context):
+        from .blender import character
+        layout = self.layout
+        obj = character.find_armature(context.scene.walkscript.character, context.scene)
+        rows = character.schedule_of(obj)
+        if not rows:
+            layout.label(text="Nothing generated yet", icon='INFO')
+            return
+        grid = layout.grid_flow(row_major=True, columns=5, even_columns=False, align=True)
+        for head in ("Line", "Command", "Start", "End", "Steps"):
+            grid.label(text=head)
+        for r in rows:
+            grid.label(text=str(r["line"]))
+            grid.label(text=r["kind"])
+            grid.label(text=f"{r['start_frame']:.1f}")
+            grid.label(text=f"{r['end_frame']:.1f}")
+            grid.label(text=str(r["steps"]))
+
+
+classes = (WALKSCRIPT_PT_main, WALKSCRIPT_PT_schedule)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

@@ -1,0 +1,42 @@
+"""Add-on preferences, keyed by the extension's package name."""
+import bpy
+from bpy.props import EnumProperty, FloatProperty
+
+from . import ADDON_PACKAGE
+from .props import FIRST_FOOT_ITEMS
+
+
+class WalkScriptPreferences(bpy.types.AddonPreferences):
+    bl_idname = ADDON_PACKAGE
+
+    default_height: FloatProperty(
+        name="Default Height", default=1.70, min=0.5, max=3.0, unit='LENGTH', precision=3,
+        description="Figure height that 'Reset to Defaults' puts into the panel")
+    default_first_foot: EnumProperty(
+        name="Default First Foot", items=FIRST_FOOT_ITEMS, default='right',
+        description="First foot that 'Reset to Defaults' puts into the panel")
+
+    def draw(self, context):
+        layout = self.layout
+        layout.prop(self, "default_height")
+        layout.prop(self, "default_first_foot")
+
+
+def preferences(context=None):
+    """This extension's preferences, or None when it is not enabled as an add-on."""
+    context = context or bpy.context
+    addon = context.preferences.addons.get(ADDON_PACKAGE)
+    return addon.preferences if addon else None
+
+
+classes = (WalkScriptPreferences,)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)
