@@ -1,0 +1,76 @@
+"""Fuzzing the parser: whatever the text, parse() returns a Script or raises ScriptError,
+and every ScriptError points inside the text.
+
+Lines are the pieces of ``text.split("\\n")`` (what the parser counts); a column may be one
+past the end of its line (an error about something missing at the end of the line).
+"""
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+from walkscript_addon.core.errors import ScriptError
+from walkscript_addon.core.script import Script, parse
+
+VALID = [
+    "walk from(-5,0,0) to(5,0,0) during10.0 rightfirst\nturn.to(0,0,1)\n",
+    '# stroll\nwalk to(1,0,2) at marker("cue") + 0.5 until strip("music") leftfirst\n'
+    "turn.to(-1,0,0)\nwait 2.5\nturn.to(0,0,1) during 1.5\n",
+    'walk from(0,0,0) to(4,0,0) during strip("narration") steps on markers("beat*")\n'
+    'wait until marker("door \\"slam\\"") # hold\n',
+    "WALK TO(1e1,0,-.5) AT 1 DURING 2.\nwait during 3\nwalk to(0,0,0) until 20 during 4\n",
+]
+
+# Characters the language uses, so mutations often land near-valid text.
+ALPHABET = st.sampled_from(list("walktofrmduingsp().,+-\"\\#e0123456789 \n\t\r") +
+                           ["turn.to", "during", "marker(", "strip(", "nan", "1e999",
+                            "\u0663", "\u00e9", "\x00", "\u2028"])
+
+
+def check(text):
+    try:
+        result = parse(text)
+    except ScriptError as err:
+        lines = text.split("\n")
+        assert 1 <= err.line <= len(lines), (err, len(lines))
+        assert 1 <= err.col <= len(lines[err.line - 1]) + 1, (err, lines[err.line - 1])
+        assert str(err).startswith(f"line {err.line}, col {err.col}: ")
+        assert err.message
+    else:
+        assert isinstance(result, Script)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.text(max_size=200))
+def test_arbitrary_text(text):
+    check(text)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(ALPHABET, max_size=60).map("".join))
+def test_text_from_the_language_alphabet(text):
+    check(text)
+
+
+@st.composite
+def mutated(draw):
+    text = draw(st.sampled_from(VALID))
+    for _ in range(draw(st.integers(1, 4))):
+        i = draw(st.integers(0, len(text)))
+        op = draw(st.sampled_from(["insert", "delete", "replace"]))
+        piece = draw(st.one_of(ALPHABET, st.characters()))
+        if op == "insert":
+            text = text[:i] + piece + text[i:]
+        elif op == "delete":
+            text = text[:i] + text[i + 1:]
+        else:
+            text = text[:i] + piece + text[i + 1:]
+    return text
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(mutated())
+def test_mutated_valid_scripts(text):
+    check(text)
+
+
+def test_valid_scripts_parse():
+    for text in VALID:
+        assert isinstance(parse(text), Script)
