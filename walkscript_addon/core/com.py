@@ -1,12 +1,109 @@
-"""Centre-of-mass trajectory from a FootprintPlan with the linear inverted pendulum."""
+"""Centre-of-mass trajectory from a FootprintPlan with the linear inverted pendulum.
+
+What is solved
+--------------
+The figure's CoM is modelled as a linear inverted pendulum (reference/GAIT.md, Kajita et
+al. 2003): held at a constant height ``z_c`` over flat ground, each horizontal axis obeys
+
+    p = x - (z_c / g) * x''
+
+where ``x`` is the CoM and ``p`` the zero-moment point (ZMP, the centre of pressure). A
+walk is physically plausible when ``p`` stays inside the support polygon: the stance
+foot in single support, the convex hull of both feet in double support.
+
+1. A *reference ZMP* r(t) is laid from the footprints (``zmp_reference_keypoints``):
+   - single support: on the stance foot's centre line, rolling from just ahead of the
+     ankle (``ZMP_ROLL_START`` x foot length) toward the ball (``ZMP_ROLL_END``), as the
+     centre of pressure of a real foot does;
+   - double support: moving in a straight line from where it was on the old stance foot
+     to where the next single support begins on the new one;
+   - at rest (the start and end of the script, every command boundary where both feet
+     are down, every wait): the midpoint of the two footprints (the ankle points).
+2. The script is split at its rest states into *segments* (each walk or standalone turn,
+   typically). In a rest span the CoM stands still over the feet's midpoint. In each
+   segment [t0, t1] the CoM is the solution of an equality-constrained least-squares
+   problem over the whole segment:
+
+       minimise   integral |p(t) - r(t)|^2 dt  +  JERK_WEIGHT * integral |x'''(t)|^2 dt
+       subject to x(t0) = m0, x'(t0) = 0, x''(t0) = 0,
+                  x(t1) = m1, x'(t1) = 0, x''(t1) = 0
+
+   with m0, m1 the midpoints of the feet at the segment's ends. The first term makes
+   the CoM move so that its own ZMP follows the footprints (which is what keeps it inside
+   the support polygon); the jerk term regularises the solution (without it the
+   pendulum would need infinite jerk wherever r(t) has a kink) and sets how smooth the
+   CoM is. The end constraints pin the exact rest states: the CoM starts at rest over
+   the midpoint of the feet at the command's start and is at rest over the final pair's
+   midpoint at exactly the end time (x'' = 0 too, so the ZMP is there as well and the
+   standing phases join without a jump). Because the problem is solved over the whole
+   segment, the start already "previews" the first step (the ZMP first swings toward the
+   foot that is about to lift, as in human gait initiation) and the end brakes in time.
+   The CoM's speed profile is the plan's (rise, hold, fall) because the footprints are.
+3. x(t) is a uniform cubic B-spline on the segment's grid (spacing dt, adjusted so an
+   integer number of steps ends exactly at t1), i.e. a C2 piecewise cubic with
+   piecewise-constant jerk. Position, velocity, acceleration and the ZMP at the grid
+   nodes are exact linear functions of three neighbouring spline coefficients, the ZMP
+   cost is taken at the nodes and the jerk per interval, so the normal equations are a
+   symmetric band system with 3 off-diagonals. Once the pinned end coefficients are
+   eliminated it is exactly a finite section of a banded symmetric *Toeplitz* matrix.
+   That is solved in O(n log n) with numpy only: a particular solution by one FFT
+   (circulant solve on a zero-padded grid, exact on every interior row) plus the six
+   homogeneous solutions lambda^k of the stencil's characteristic polynomial (three
+   decaying from each end), whose weights follow from the six truncated boundary rows;
+   one step of iterative refinement brings the residual to rounding level. Short
+   segments use a dense solve. A 600 s walk (60,000 samples) takes a few milliseconds.
+4. ``ComTrajectory.sample`` interpolates with cubic Hermite polynomials from the node
+   positions and velocities. Since the solution is itself a cubic on every grid interval
+   this reproduces it exactly, at any frame rate. Before the start and after the end the
+   figure stands at rest, so sampling there returns the rest position.
+
+Choices
+-------
+- ``z_c = 0.55 * H`` (``Z_C_FRACTION``): the height of a standing adult's CoM (about 55 %
+  of stature, just above the hip joint at 0.53 H); 0.935 m for 1.70 m. The pendulum time
+  constant sqrt(z_c / g) is about 0.31 s.
+- ``dt = 0.01`` s by default: fine against the pendulum's time constant and the shortest
+  double support (about 0.1 s), and cheap (the solve is O(n log n)).
+- Horizon: the whole segment between two rest states (no truncated preview window), so
+  the exact end state holds without a terminal correction.
+- ``JERK_WEIGHT = 1e-6 s^6``: a 1 m/s^3 jerk costs as much as a 1 mm ZMP error (Kajita's
+  Q = 1, R = 1e-6 ratio). It keeps the ZMP within a few millimetres of the reference
+  except at the reference's corners.
+- The foot: a rectangle ``figure.foot_length`` x ``figure.foot_width`` on the
+  footprint's centre line with the ankle (the footprint position) ``ANKLE_FROM_HEEL`` =
+  0.25 of the foot length from the heel.
+
+Coordinates: script frame (X right, Y up, Z toward the viewer); the ground plane is XZ,
+CoM positions have y = z_c, ZMPs y = 0.
+"""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .plan import FootprintPlan
+from .figure import GRAVITY, Figure
+from .plan import Footprint, FootprintPlan
 
+Z_C_FRACTION = 0.55        # CoM height of the pendulum, fraction of standing height
+JERK_WEIGHT = 1e-6         # s^6, weight of the integrated squared jerk vs the ZMP error
+ANKLE_FROM_HEEL = 0.25     # ankle (footprint point) position along the foot, from the heel
+ZMP_ROLL_START = 0.05      # single-support ZMP starts this far (x foot length) ahead of the ankle
+ZMP_ROLL_END = 0.45        # ... and rolls to here (toward the ball) by the end of single support
+ZMP_ROLL_START_FROM_REST = -0.15   # the first stance after standing starts at the heel
+ZMP_ROLL_END_TO_REST = 0.45        # the last stance before standing
+APA_BACK = 0.15            # gait initiation: ZMP shifts this far (x foot length) behind the feet
+APA_TOWARD_SWING = 0.3     # ... and this fraction of the way toward the foot about to swing
+MIN_DT, MAX_DT = 1e-3, 0.05
+_DENSE_BELOW = 400         # segments with fewer unknowns are solved densely
+_TIME_EPS = 1e-9
+
+
+# ---------------------------------------------------------------------------------------
+# The trajectory value
+# ---------------------------------------------------------------------------------------
 
 @dataclass(frozen=True, eq=False)
 class ComTrajectory:
@@ -16,11 +113,635 @@ class ComTrajectory:
     zmp_reference: np.ndarray  # (n, 3) the reference ZMP built from the footprints
     zmp: np.ndarray            # (n, 3) ZMP recomputed from position: p = x - z_c/g * x''
     z_c: float                 # pendulum height used
+    acceleration: Optional[np.ndarray] = None   # (n, 3) x'' at the nodes (y = 0)
+    rest_spans: Tuple[Tuple[float, float], ...] = ()   # (t0, t1) where the CoM stands still
+    segments: Tuple[Tuple[float, float], ...] = ()     # (t0, t1) of each least-squares solve
+
+    # -- sampling -----------------------------------------------------------------------
+    def _locate(self, times) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        t = np.asarray(times, dtype=float).reshape(-1)
+        if not np.all(np.isfinite(t)):
+            raise ValueError("ComTrajectory.sample: times must be finite numbers")
+        grid = self.times
+        i = np.searchsorted(grid, t, side="right") - 1
+        i = np.clip(i, 0, len(grid) - 2)
+        h = grid[i + 1] - grid[i]
+        # Outside [start, end] the figure stands at rest (velocity 0 at both ends), so
+        # holding the end values there is the true motion, not a clamp of bad input.
+        s = np.clip((t - grid[i]) / h, 0.0, 1.0)
+        return t, i, h, s
 
     def sample(self, times: np.ndarray) -> np.ndarray:
-        """CoM positions (len(times), 3) at arbitrary times (smooth interpolation)."""
-        raise NotImplementedError
+        """CoM positions (len(times), 3) at arbitrary times (smooth interpolation).
 
+        Cubic Hermite from the node positions and velocities; exact for this piecewise
+        cubic trajectory. Before the start / after the end: the rest position."""
+        _, i, h, s = self._locate(times)
+        s2, s3 = s * s, s * s * s
+        h00 = 2 * s3 - 3 * s2 + 1
+        h10 = s3 - 2 * s2 + s
+        h01 = -2 * s3 + 3 * s2
+        h11 = s3 - s2
+        x0, x1 = self.position[i], self.position[i + 1]
+        v0, v1 = self.velocity[i], self.velocity[i + 1]
+        out = (h00[:, None] * x0 + (h10 * h)[:, None] * v0 + h01[:, None] * x1
+               + (h11 * h)[:, None] * v1)
+        out[:, 1] = self.z_c
+        return out
+
+    def sample_velocity(self, times: np.ndarray) -> np.ndarray:
+        """CoM velocity (len(times), 3): the derivative of ``sample`` (0 outside the walk)."""
+        t, i, h, s = self._locate(times)
+        s2 = s * s
+        d00 = (6 * s2 - 6 * s) / h
+        d10 = 3 * s2 - 4 * s + 1
+        d01 = (-6 * s2 + 6 * s) / h
+        d11 = 3 * s2 - 2 * s
+        x0, x1 = self.position[i], self.position[i + 1]
+        v0, v1 = self.velocity[i], self.velocity[i + 1]
+        out = d00[:, None] * x0 + d10[:, None] * v0 + d01[:, None] * x1 + d11[:, None] * v1
+        out[(t < self.times[0]) | (t > self.times[-1])] = 0.0
+        out[:, 1] = 0.0
+        return out
+
+    def sample_acceleration(self, times: np.ndarray) -> np.ndarray:
+        """CoM acceleration (len(times), 3): the second derivative of ``sample``."""
+        t, i, h, s = self._locate(times)
+        h2 = h * h
+        e00 = (12 * s - 6) / h2
+        e10 = (6 * s - 4) / h
+        e01 = (-12 * s + 6) / h2
+        e11 = (6 * s - 2) / h
+        x0, x1 = self.position[i], self.position[i + 1]
+        v0, v1 = self.velocity[i], self.velocity[i + 1]
+        out = e00[:, None] * x0 + e10[:, None] * v0 + e01[:, None] * x1 + e11[:, None] * v1
+        out[(t < self.times[0]) | (t > self.times[-1])] = 0.0
+        out[:, 1] = 0.0
+        return out
+
+    def zmp_at(self, times: np.ndarray) -> np.ndarray:
+        """ZMP (len(times), 3) on the ground (y = 0) of the sampled CoM: p = x - z_c/g x''."""
+        p = self.sample(times) - (self.z_c / GRAVITY) * self.sample_acceleration(times)
+        p[:, 1] = 0.0
+        return p
+
+
+# ---------------------------------------------------------------------------------------
+# Feet and support polygons
+# ---------------------------------------------------------------------------------------
+
+def _ground(v) -> np.ndarray:
+    return np.array([float(v[0]), float(v[2])])
+
+
+def _foot_axes(fp: Footprint) -> Tuple[np.ndarray, np.ndarray]:
+    """Unit heel->toe direction and its left-hand normal on the ground (x, z)."""
+    d = _ground(fp.direction)
+    norm = math.hypot(d[0], d[1])
+    if not norm > 0.0:
+        raise ValueError(f"footprint {fp.index} ({fp.foot}) has no ground direction: "
+                         f"{fp.direction!r}")
+    d = d / norm
+    return d, np.array([-d[1], d[0]])
+
+
+def foot_point(fp: Footprint, figure: Figure, along: float) -> np.ndarray:
+    """Ground point (x, z) on the footprint's centre line, ``along`` foot lengths ahead of
+    the ankle."""
+    d, _ = _foot_axes(fp)
+    return _ground(fp.position) + along * figure.foot_length * d
+
+
+def foot_rectangle(fp: Footprint, figure: Figure) -> np.ndarray:
+    """The foot's sole on the ground as 4 corners (x, z), counter-clockwise seen from above
+    (+Y): heel at ANKLE_FROM_HEEL of the foot length behind the ankle."""
+    d, n = _foot_axes(fp)
+    c = _ground(fp.position)
+    back = ANKLE_FROM_HEEL * figure.foot_length
+    front = (1.0 - ANKLE_FROM_HEEL) * figure.foot_length
+    half = 0.5 * figure.foot_width
+    corners = np.array([c - back * d - half * n, c + front * d - half * n,
+                        c + front * d + half * n, c - back * d + half * n])
+    return _counter_clockwise(corners)
+
+
+def _counter_clockwise(poly: np.ndarray) -> np.ndarray:
+    x, y = poly[:, 0], poly[:, 1]
+    area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
+    return poly if area > 0 else poly[::-1].copy()
+
+
+def _convex_hull(points: np.ndarray) -> np.ndarray:
+    """Monotone chain; counter-clockwise in the (x, z) plane."""
+    pts = sorted(set(map(tuple, np.round(points, 12))))
+    if len(pts) <= 2:
+        return np.array(pts)
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: List[tuple] = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    upper: List[tuple] = []
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def _distance_outside(poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Distance of each point (m, 2) outside the convex polygon ``poly`` (k, 2), 0 inside."""
+    a = poly
+    b = np.roll(poly, -1, axis=0)
+    e = b - a                                          # (k, 2)
+    rel = pts[:, None, :] - a[None, :, :]              # (m, k, 2)
+    cross = e[None, :, 0] * rel[:, :, 1] - e[None, :, 1] * rel[:, :, 0]
+    # For a counter-clockwise polygon in axes (x, z) the interior is on the left
+    # of every edge in the (x, z) orientation, i.e. cross >= 0 ... computed consistently
+    # with _counter_clockwise (same formula), so inside <=> all cross >= 0.
+    inside = np.all(cross >= -1e-12, axis=1)
+    el2 = np.sum(e * e, axis=1)
+    u = np.clip(np.sum(rel * e[None], axis=2) / el2[None], 0.0, 1.0)
+    closest = a[None] + u[:, :, None] * e[None]
+    dist = np.sqrt(np.min(np.sum((pts[:, None, :] - closest) ** 2, axis=2), axis=1))
+    return np.where(inside, 0.0, dist)
+
+
+def _contact_index(plan: FootprintPlan, foot: str, times: np.ndarray
+                   ) -> Tuple[Tuple[Footprint, ...], np.ndarray]:
+    """Per time, the index (into plan.for_foot(foot)) of the footprint that foot stands on
+    (t_strike <= t <= t_off), or -1 while it swings."""
+    fps = plan.for_foot(foot)
+    fps = tuple(sorted(fps, key=lambda f: f.t_strike))
+    if not fps:
+        return fps, np.full(len(times), -1)
+    strikes = np.array([f.t_strike for f in fps])
+    offs = np.array([f.t_off for f in fps])
+    j = np.searchsorted(strikes, times + _TIME_EPS, side="right") - 1
+    jc = np.clip(j, 0, len(fps) - 1)
+    ok = (j >= 0) & (times <= offs[jc] + _TIME_EPS)
+    return fps, np.where(ok, jc, -1)
+
+
+def support_distance(plan: FootprintPlan, times, points) -> np.ndarray:
+    """How far (m) each ground point (x, z) or (x, y, z) lies outside the support polygon
+    at its time: the stance foot's sole rectangle in single support, the convex hull of
+    both soles in double support; 0 inside, +inf if no foot is on the ground."""
+    t = np.asarray(times, dtype=float).reshape(-1)
+    p = np.asarray(points, dtype=float)
+    if p.ndim != 2 or p.shape[0] != len(t) or p.shape[1] not in (2, 3):
+        raise ValueError(f"support_distance: expected {len(t)} points of 2 or 3 "
+                         f"coordinates, got shape {p.shape}")
+    xz = p[:, [0, 2]] if p.shape[1] == 3 else p
+    figure = plan.figure
+    lf, li = _contact_index(plan, "left", t)
+    rf, ri = _contact_index(plan, "right", t)
+    out = np.full(len(t), np.inf)
+    keys = li.astype(np.int64) * (len(rf) + 2) + (ri + 1)
+    order = np.argsort(keys, kind="stable")
+    uniq, starts = np.unique(keys[order], return_index=True)
+    bounds = list(starts) + [len(order)]
+    for g, key in enumerate(uniq):
+        members = order[bounds[g]:bounds[g + 1]]
+        a, b = li[members[0]], ri[members[0]]
+        rects = []
+        if a >= 0:
+            rects.append(foot_rectangle(lf[a], figure))
+        if b >= 0:
+            rects.append(foot_rectangle(rf[b], figure))
+        if not rects:
+            continue
+        poly = rects[0] if len(rects) == 1 else _convex_hull(np.vstack(rects))
+        out[members] = _distance_outside(poly, xz[members])
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# The reference ZMP
+# ---------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class _Phase:
+    t0: float
+    t1: float
+    left: Optional[Footprint]
+    right: Optional[Footprint]
+
+    @property
+    def double(self) -> bool:
+        return self.left is not None and self.right is not None
+
+    @property
+    def stance(self) -> Footprint:
+        return self.left if self.left is not None else self.right
+
+
+def _phases(plan: FootprintPlan) -> List[_Phase]:
+    """The support phases of the plan in time order (single or double support)."""
+    tl = plan.timeline
+    start, end = float(tl.start), float(tl.end)
+    if not end > start:
+        raise ValueError(f"the plan's timeline has no duration: start {start}, end {end}")
+    for fp in plan.footprints:
+        if not (fp.t_strike <= fp.t_land + _TIME_EPS and fp.t_land < fp.t_lift + _TIME_EPS
+                and fp.t_lift <= fp.t_off + _TIME_EPS):
+            raise ValueError(f"footprint {fp.index} ({fp.foot}): expected t_strike <= t_land "
+                             f"< t_lift <= t_off, found {fp.t_strike}, {fp.t_land}, "
+                             f"{fp.t_lift}, {fp.t_off}")
+    for foot in ("left", "right"):
+        own = sorted(plan.for_foot(foot), key=lambda f: f.t_strike)
+        if not own:
+            raise ValueError(f"the plan has no footprint for the {foot} foot")
+        if own[0].t_strike > start + _TIME_EPS or own[-1].t_off < end - _TIME_EPS:
+            raise ValueError(f"the {foot} foot is not on the ground at the start and the end "
+                             f"of the plan ({start} s, {end} s)")
+        for a, b in zip(own, own[1:]):
+            if b.t_strike < a.t_off - _TIME_EPS:
+                raise ValueError(f"{foot} footprints {a.index} and {b.index} overlap in time "
+                                 f"(t_off {a.t_off} > next t_strike {b.t_strike})")
+    events = sorted({start, end} | {min(max(t, start), end) for fp in plan.footprints
+                                    for t in (fp.t_strike, fp.t_off)})
+    merged: List[float] = []
+    for t in events:
+        if not merged or t - merged[-1] > _TIME_EPS:
+            merged.append(t)
+    mids = np.array([(a + b) / 2 for a, b in zip(merged, merged[1:])])
+    lf, li = _contact_index(plan, "left", mids)
+    rf, ri = _contact_index(plan, "right", mids)
+    phases: List[_Phase] = []
+    for k, (a, b) in enumerate(zip(merged, merged[1:])):
+        left = lf[li[k]] if li[k] >= 0 else None
+        right = rf[ri[k]] if ri[k] >= 0 else None
+        if left is None and right is None:
+            raise ValueError(f"no foot is on the ground between {a:.4f} s and {b:.4f} s: "
+                             f"a flight phase is running, not walking")
+        if phases and phases[-1].left is left and phases[-1].right is right:
+            phases[-1] = _Phase(phases[-1].t0, b, left, right)
+        else:
+            phases.append(_Phase(a, b, left, right))
+    return phases
+
+
+def _rest_times(plan: FootprintPlan) -> List[float]:
+    tl = plan.timeline
+    times = {float(tl.start), float(tl.end)}
+    for c in tl.commands:
+        times.add(float(c.start))
+        times.add(float(c.end))
+    return sorted(times)
+
+
+def zmp_reference_keypoints(plan: FootprintPlan
+                            ) -> Tuple[np.ndarray, np.ndarray, List[Tuple[float, float, np.ndarray]]]:
+    """The piecewise-linear reference ZMP: keypoint times (k,), ground points (k, 2) in
+    (x, z), and the rest spans [(t0, t1, midpoint)] in which the figure stands still."""
+    figure = plan.figure
+    phases = _phases(plan)
+    rests = _rest_times(plan)
+    kt: List[float] = []
+    kp: List[np.ndarray] = []
+    spans: List[Tuple[float, float, np.ndarray]] = []
+
+    def add(t, p):
+        if kt and abs(t - kt[-1]) <= _TIME_EPS:
+            if np.allclose(p, kp[-1], atol=1e-12):
+                return
+            t = kt[-1] + 1e-7          # a jump in the reference: keep it ordered
+        kt.append(float(t))
+        kp.append(np.asarray(p, dtype=float))
+
+    def rest_in(ph: _Phase) -> List[float]:
+        return [r for r in rests if ph.t0 - _TIME_EPS <= r <= ph.t1 + _TIME_EPS]
+
+    def starts_from_rest(k: int) -> bool:
+        """Single-support phase k follows a double support that contains a rest state."""
+        return k == 0 or (phases[k - 1].double and (k - 1 == 0 or bool(rest_in(phases[k - 1]))))
+
+    def ends_in_rest(k: int) -> bool:
+        last = len(phases) - 1
+        return k == last or (phases[k + 1].double and (k + 1 == last or bool(rest_in(phases[k + 1]))))
+
+    def roll(k: int) -> Tuple[float, float]:
+        a = ZMP_ROLL_START_FROM_REST if starts_from_rest(k) else ZMP_ROLL_START
+        b = ZMP_ROLL_END_TO_REST if ends_in_rest(k) else ZMP_ROLL_END
+        return a, b
+
+    for k, ph in enumerate(phases):
+        if not ph.double:
+            fp = ph.stance
+            a, b = roll(k)
+            add(ph.t0, foot_point(fp, figure, a))
+            add(ph.t1, foot_point(fp, figure, b))
+            continue
+        mid = 0.5 * (_ground(ph.left.position) + _ground(ph.right.position))
+        prev = phases[k - 1] if k > 0 else None
+        nxt = phases[k + 1] if k + 1 < len(phases) else None
+        p_in = foot_point(prev.stance, figure, roll(k - 1)[1]) if prev is not None else mid
+        p_out = foot_point(nxt.stance, figure, roll(k + 1)[0]) if nxt is not None else mid
+        inside = rest_in(ph)
+        if prev is None:
+            inside = [ph.t0] + inside
+        if nxt is None:
+            inside = inside + [ph.t1]
+        add(ph.t0, p_in)
+        if inside:
+            r0, r1 = max(min(inside), ph.t0), min(max(inside), ph.t1)
+            add(r0, mid)
+            add(r1, mid)
+            spans.append((r0, r1, mid))
+            if nxt is not None and ph.t1 - r1 > _TIME_EPS:
+                # gait initiation: the centre of pressure first moves back and toward the
+                # foot about to swing, which sets the CoM moving forward and onto the
+                # stance foot (anticipatory postural adjustment)
+                swing = ph.right if nxt.stance is ph.left else ph.left
+                d, _ = _foot_axes(nxt.stance)
+                apa = (mid + APA_TOWARD_SWING * (_ground(swing.position) - mid)
+                       - APA_BACK * figure.foot_length * d)
+                add(0.5 * (r1 + ph.t1), apa)
+        add(ph.t1, p_out)
+    return np.array(kt), np.array(kp), spans
+
+
+def _interp(kt: np.ndarray, kp: np.ndarray, t: np.ndarray) -> np.ndarray:
+    return np.stack([np.interp(t, kt, kp[:, 0]), np.interp(t, kt, kp[:, 1])], axis=1)
+
+
+# ---------------------------------------------------------------------------------------
+# The band-Toeplitz least-squares solve
+# ---------------------------------------------------------------------------------------
+
+def _operator_rows(dt: float, n_nodes: int, kz: float):
+    """Rows of the two cost operators on the B-spline coefficients c[0..N+2] (c[j+1] is
+    the coefficient of the basis function centred on node j)."""
+    alpha = 1.0 / 6.0 - kz / dt ** 2
+    beta = 4.0 / 6.0 + 2.0 * kz / dt ** 2
+    zmp = np.array([alpha, beta, alpha])                 # node k: columns k, k+1, k+2
+    jerk = np.array([-1.0, 3.0, -3.0, 1.0]) / dt ** 3    # interval k: columns k..k+3
+    return zmp, jerk
+
+
+def _stencil(dt: float, kz: float, rho: float) -> np.ndarray:
+    """t[-3..3] of the normal matrix's interior rows (weights per unit time x dt)."""
+    zmp, jerk = _operator_rows(dt, 0, kz)
+    t = np.zeros(7)
+    for op, w in ((zmp, dt), (jerk, rho * dt)):
+        full = np.convolve(op, op[::-1]) * w
+        c = len(full) // 2
+        t[3 - c:3 + c + 1] += full
+    return t
+
+
+def _normal_rhs(r: np.ndarray, dt: float, kz: float, pin0: np.ndarray, pin1: np.ndarray
+                ) -> np.ndarray:
+    """Right-hand side of the reduced (pinned ends eliminated) normal equations.
+
+    r: (N+1, d) reference ZMP at the nodes. Unknowns are c[3..N-1] (N-3 of them)."""
+    n_nodes = len(r)
+    N = n_nodes - 1
+    zmp, jerk = _operator_rows(dt, n_nodes, kz)
+    n = N + 3
+    c_known = np.zeros((n, r.shape[1]))
+    c_known[:3] = pin0
+    c_known[-3:] = pin1
+    b = np.zeros((n, r.shape[1]))
+    # ZMP rows: residual target r_k - (known part); contribute op^T * (target) to b.
+    known_zmp = (zmp[0] * c_known[0:N + 1] + zmp[1] * c_known[1:N + 2] + zmp[2] * c_known[2:N + 3])
+    tgt = (r - known_zmp) * dt
+    for j in range(3):
+        b[j:j + N + 1] += zmp[j] * tgt
+    known_jerk = sum(jerk[j] * c_known[j:j + N] for j in range(4))
+    tgtj = -known_jerk * (JERK_WEIGHT * dt)
+    for j in range(4):
+        b[j:j + N] += jerk[j] * tgtj
+    return b[3:n - 3]
+
+
+def _banded_matvec(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Finite symmetric band-Toeplitz section (stencil t[-p..p]) times y (m, d)."""
+    p = len(t) // 2
+    m = len(y)
+    out = t[p] * y
+    for d in range(1, p + 1):
+        out[:m - d] += t[p + d] * y[d:]
+        out[d:] += t[p - d] * y[:m - d]
+    return out
+
+
+class _ToeplitzBandSolver:
+    """Solve T_m y = g for the m x m section of a symmetric positive-definite band
+    Toeplitz matrix with stencil t[-p..p] (see the module docstring, step 3)."""
+
+    def __init__(self, t: np.ndarray, m: int):
+        self.t = np.asarray(t, dtype=float)
+        self.p = p = len(t) // 2
+        self.m = m
+        self.dense = m < _DENSE_BELOW
+        if self.dense:
+            T = np.zeros((m, m))
+            for d in range(-p, p + 1):
+                idx = np.arange(max(0, -d), min(m, m - d))
+                T[idx, idx + d] = t[p + d]
+            self.T = T
+            return
+        roots = np.roots(self.t[::-1])
+        roots = self._polish(roots)
+        inner = roots[np.abs(roots) < 1.0]
+        outer = roots[np.abs(roots) > 1.0]
+        if len(inner) != p or len(outer) != p:
+            raise ArithmeticError(f"CoM solver: stencil roots do not split {p}/{p} about the "
+                                  f"unit circle: {roots}")
+        rmax = float(np.max(np.abs(inner)))
+        self.pad = int(min(4 * m, math.ceil(math.log(1e-18) / math.log(rmax)) + 16))
+        L = _fast_length(m + self.pad)
+        self.L = L
+        w = 2.0 * np.pi * np.arange(L // 2 + 1) / L
+        sym = self.t[p] + sum(2.0 * self.t[p + d] * np.cos(d * w) for d in range(1, p + 1))
+        if np.min(sym) <= 0:
+            raise ArithmeticError("CoM solver: the normal matrix is not positive definite")
+        self.sym = sym
+        # Homogeneous solutions: inner roots decay from the start, outer ones from the
+        # end; beyond `pad` samples they are below 1e-18 and are not stored.
+        K = min(m, self.pad)
+        self.K = K
+        k = np.arange(K)
+        self.H_start = np.stack([z ** k for z in inner], axis=1)               # rows 0..K-1
+        self.H_end = np.stack([(1.0 / z) ** (K - 1 - k) for z in outer], axis=1)  # rows m-K..m-1
+        # boundary rows: first p and last p rows of T_m applied to each h
+        rows = list(range(p)) + list(range(m - p, m))
+        self.rows = rows
+        A = np.zeros((2 * p, 2 * p), dtype=complex)
+        for r_i, i in enumerate(rows):
+            for d in range(-p, p + 1):
+                j = i + d
+                if 0 <= j < m:
+                    A[r_i] += self.t[p + d] * self._h_row(j)
+        self.A = A
+
+    def _h_row(self, j: int) -> np.ndarray:
+        p, m, K = self.p, self.m, self.K
+        row = np.zeros(2 * p, dtype=complex)
+        if j < K:
+            row[:p] = self.H_start[j]
+        if j >= m - K:
+            row[p:] = self.H_end[j - (m - K)]
+        return row
+
+    def _polish(self, roots: np.ndarray) -> np.ndarray:
+        poly = self.t[::-1]
+        dpoly = np.polyder(poly)
+        out = roots.astype(complex)
+        for _ in range(3):
+            f = np.polyval(poly, out)
+            fp = np.polyval(dpoly, out)
+            ok = np.abs(fp) > 0
+            out = np.where(ok, out - f / np.where(ok, fp, 1.0), out)
+        return out
+
+    def _solve_once(self, g: np.ndarray) -> np.ndarray:
+        if self.dense:
+            return np.linalg.solve(self.T, g)
+        p, m, L = self.p, self.m, self.L
+        gp = np.zeros((L, g.shape[1]))
+        gp[:m] = g
+        gp[:p] = 0.0
+        gp[m - p:m] = 0.0
+        y = np.fft.irfft(np.fft.rfft(gp, axis=0) / self.sym[:, None], n=L, axis=0)[:m]
+        res = np.zeros((2 * p, g.shape[1]))
+        for r_i, i in enumerate(self.rows):
+            acc = np.zeros(g.shape[1])
+            for d in range(-p, p + 1):
+                j = i + d
+                if 0 <= j < m:
+                    acc += self.t[p + d] * y[j]
+            res[r_i] = g[i] - acc
+        gamma = np.linalg.solve(self.A, res.astype(complex))
+        K = self.K
+        y[:K] += np.real(self.H_start @ gamma[:p])
+        y[m - K:] += np.real(self.H_end @ gamma[p:])
+        return y
+
+    def solve(self, g: np.ndarray) -> np.ndarray:
+        y = self._solve_once(g)
+        if not self.dense:
+            y = y + self._solve_once(g - _banded_matvec(self.t, y))
+        return y
+
+
+def _fast_length(n: int) -> int:
+    """Smallest 2^a 3^b 5^c >= n (a fast FFT size)."""
+    best = 1 << (n - 1).bit_length()
+    p5 = 1
+    while p5 < best:
+        p35 = p5
+        while p35 < best:
+            q = p35
+            while q < n:
+                q *= 2
+            best = min(best, q)
+            p35 *= 3
+        p5 *= 5
+    return best
+
+
+def _solve_segment(t0: float, t1: float, kt: np.ndarray, kp: np.ndarray, m0: np.ndarray,
+                   m1: np.ndarray, kz: float, dt_nominal: float):
+    """CoM nodes of one segment between rest states: times, x, v, a (each (N+1, 2)) and
+    the reference ZMP at the nodes."""
+    N = max(6, int(round((t1 - t0) / dt_nominal)))
+    dt = (t1 - t0) / N
+    times = t0 + dt * np.arange(N + 1)
+    times[-1] = t1
+    origin = m0
+    r = _interp(kt, kp, times) - origin
+    pin0, pin1 = m0 - origin, m1 - origin
+    g = _normal_rhs(r, dt, kz, pin0, pin1)
+    solver = _ToeplitzBandSolver(_stencil(dt, kz, JERK_WEIGHT), N - 3)
+    y = solver.solve(g)
+    c = np.vstack([np.repeat(pin0[None], 3, axis=0), y, np.repeat(pin1[None], 3, axis=0)])
+    x = (c[:-2] + 4.0 * c[1:-1] + c[2:]) / 6.0 + origin
+    v = (c[2:] - c[:-2]) / (2.0 * dt)
+    a = (c[:-2] - 2.0 * c[1:-1] + c[2:]) / dt ** 2
+    x[0], x[-1] = m0, m1
+    v[0] = v[-1] = a[0] = a[-1] = 0.0
+    return times, x, v, a, r + origin
+
+
+# ---------------------------------------------------------------------------------------
+# The public entry point
+# ---------------------------------------------------------------------------------------
 
 def com_trajectory(plan: FootprintPlan, dt: float = 0.01) -> ComTrajectory:
-    raise NotImplementedError
+    """The CoM of the whole plan (see the module docstring). Raises ValueError for a plan
+    that is not a walk (a flight phase, overlapping footprints, no duration) or a bad dt."""
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and MIN_DT <= dt <= MAX_DT):
+        raise ValueError(f"com_trajectory: dt must be between {MIN_DT} and {MAX_DT} s, "
+                         f"got {dt!r}")
+    figure = plan.figure
+    z_c = Z_C_FRACTION * figure.height
+    kz = z_c / GRAVITY
+    kt, kp, spans = zmp_reference_keypoints(plan)
+    # merge overlapping / touching rest spans, in time order
+    spans = sorted(spans, key=lambda s: s[0])
+    merged: List[Tuple[float, float, np.ndarray]] = []
+    for s in spans:
+        if merged and s[0] <= merged[-1][1] + _TIME_EPS:
+            if not np.allclose(s[2], merged[-1][2], atol=1e-9):
+                raise ValueError(f"rest states at {merged[-1][1]} s and {s[0]} s stand on "
+                                 f"different feet with no time between them")
+            merged[-1] = (merged[-1][0], max(merged[-1][1], s[1]), merged[-1][2])
+        else:
+            merged.append(s)
+    start, end = float(plan.timeline.start), float(plan.timeline.end)
+    if abs(merged[0][0] - start) > _TIME_EPS or abs(merged[-1][1] - end) > _TIME_EPS:
+        raise ValueError("the plan does not start and end with both feet on the ground")
+
+    parts_t, parts_x, parts_v, parts_a, parts_r = [], [], [], [], []
+    segments = []
+
+    def rest(t0, t1, mid):
+        n = max(2, int(round((t1 - t0) / dt)) + 1)
+        t = np.linspace(t0, t1, n)
+        parts_t.append(t)
+        parts_x.append(np.repeat(mid[None], n, axis=0))
+        parts_v.append(np.zeros((n, 2)))
+        parts_a.append(np.zeros((n, 2)))
+        parts_r.append(_interp(kt, kp, t))
+
+    for k, (r0, r1, mid) in enumerate(merged):
+        if r1 > r0 + _TIME_EPS:
+            rest(r0, r1, mid)
+        if k + 1 < len(merged):
+            s0, s1 = r1, merged[k + 1][0]
+            times, x, v, a, r = _solve_segment(s0, s1, kt, kp, mid, merged[k + 1][2], kz, dt)
+            parts_t.append(times)
+            parts_x.append(x)
+            parts_v.append(v)
+            parts_a.append(a)
+            parts_r.append(r)
+            segments.append((s0, s1))
+    t = np.concatenate(parts_t)
+    x = np.concatenate(parts_x)
+    v = np.concatenate(parts_v)
+    a = np.concatenate(parts_a)
+    r = np.concatenate(parts_r)
+    keep = np.concatenate([[True], np.diff(t) > _TIME_EPS])
+    if len(t) < 2 or not keep.any():
+        raise ValueError("the plan's timeline is too short for a CoM trajectory")
+    t, x, v, a, r = t[keep], x[keep], v[keep], a[keep], r[keep]
+    n = len(t)
+
+    def lift(g, y):
+        out = np.zeros((n, 3))
+        out[:, 0], out[:, 2], out[:, 1] = g[:, 0], g[:, 1], y
+        return out
+
+    p = x - kz * a
+    return ComTrajectory(
+        times=t, position=lift(x, z_c), velocity=lift(v, 0.0), zmp_reference=lift(r, 0.0),
+        zmp=lift(p, 0.0), z_c=z_c, acceleration=lift(a, 0.0),
+        rest_spans=tuple((float(s[0]), float(s[1])) for s in merged),
+        segments=tuple(segments))
