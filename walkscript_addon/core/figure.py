@@ -1,14 +1,26 @@
 """The figure's proportions, all derived from its standing height (reference/GAIT.md)."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 GRAVITY = 9.81
+MIN_HEIGHT = 0.5   # metres; outside [MIN_HEIGHT, MAX_HEIGHT] the proportions are not human
+MAX_HEIGHT = 2.5
 
 
 @dataclass(frozen=True)
 class Figure:
     height: float = 1.70  # standing height H in metres
+
+    def __post_init__(self):
+        h = self.height
+        if isinstance(h, bool) or not isinstance(h, (int, float)):
+            raise ValueError(f"figure height must be a number of metres, got {h!r}")
+        if not math.isfinite(h) or not (MIN_HEIGHT <= h <= MAX_HEIGHT):
+            raise ValueError(f"figure height must be between {MIN_HEIGHT} m and {MAX_HEIGHT} m "
+                             f"(a standing human), got {h!r} m")
+        object.__setattr__(self, "height", float(h))
 
     @property
     def hip_height(self) -> float:

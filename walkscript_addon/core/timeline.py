@@ -2,17 +2,47 @@
 
 Times are seconds from the scene's frame_start (t = 0 is frame_start). Nothing is
 rounded to frames here.
+
+Rules (``resolve``):
+- Commands run in order. A command without ``at`` starts when the previous one ends
+  (the first at 0). A gap before an ``at`` is standing still. An ``at`` earlier than the
+  previous command's end is an error naming both lines.
+- ``during T`` gives the duration, ``until T`` the end, ``during strip("s")`` the strip's
+  span (its start and end). Every walk and turn needs a duration or an end.
+- Anchors resolve against plain mappings: ``markers`` (name -> seconds) and ``strips``
+  (name -> (start, end) seconds); offsets add. An unknown name is an error listing the
+  known names.
+- Position: a walk without ``from`` continues from where the figure stands; a ``from``
+  more than 1 mm away from it is an error naming both positions and both lines. The
+  figure starts at the first walk's ``from`` when no turn comes before that walk (waits
+  before it stand there), otherwise at (0, 0, 0).
+- Facing (unit vectors on the ground, y = 0): the figure starts facing the first walk's
+  direction when no turn comes before it, otherwise +Z (toward the viewer). A walk
+  starts with the current facing (which may differ from its direction: its first steps
+  then turn) and ends facing its ``turn.to`` direction, by default its walking
+  direction. A walk of zero length is a turn on the spot if it changes the facing,
+  otherwise an error.
+- First foot: the command's own ``leftfirst``/``rightfirst``, else ``default_first_foot``.
+- ``steps on markers("glob")``: ``beat_times`` are the sorted times of the matching
+  markers strictly inside the command's span; none matching is an error.
 """
 from __future__ import annotations
 
+import fnmatch
+import math
 from dataclasses import dataclass
-from typing import Mapping, Optional, Tuple
+from typing import List, Mapping, Optional, Tuple
 
+from .errors import ScriptError
 from .figure import Figure
-from .script import Command, Script, Vec3
+from .script import Anchor, Command, Loc, Script, Turn, Vec3, Wait, Walk
 
 Markers = Mapping[str, float]                    # marker name -> seconds
 Strips = Mapping[str, Tuple[float, float]]       # strip name -> (start, end) seconds
+
+POSITION_TOLERANCE = 1e-3   # metres: a 'from' further than this from the figure is an error
+TIME_TOLERANCE = 1e-9       # seconds: overlaps smaller than this are rounding, not overlaps
+FACING_TOLERANCE = 1e-9     # radians: a facing change smaller than this is no change
 
 
 @dataclass(frozen=True)
@@ -41,7 +71,338 @@ class Timeline:
     initial_facing: Vec3
 
 
+# ---------------------------------------------------------------------------------------
+# small helpers
+# ---------------------------------------------------------------------------------------
+
+def loc_of(*locs: Optional[Loc]) -> Tuple[int, int]:
+    """The first known location among ``locs``; line 1, col 1 when none is known
+    (Scripts built by hand carry no locations)."""
+    for loc in locs:
+        if loc is not None:
+            return loc.line, loc.col
+    return 1, 1
+
+
+def fmt_vec(v: Vec3) -> str:
+    return "(" + ", ".join(_fmt_num(c) for c in v) + ")"
+
+
+def _fmt_num(x: float) -> str:
+    x = float(x) + 0.0
+    text = f"{x:.3f}".rstrip("0").rstrip(".")
+    return "0" if text in ("-0", "") else text
+
+
+def fmt_time(t: float) -> str:
+    return f"{t:.3f}".rstrip("0").rstrip(".") if abs(t - round(t, 3)) < 1e-12 else repr(t)
+
+
+def _ground_unit(v: Vec3) -> Vec3:
+    x, z = float(v[0]), float(v[2])
+    n = math.hypot(x, z)
+    return (x / n + 0.0, 0.0, z / n + 0.0)
+
+
+def heading_of(facing: Vec3) -> float:
+    """Heading angle theta (radians) with facing = (sin theta, 0, cos theta); +Z is 0."""
+    return math.atan2(facing[0], facing[2])
+
+
+def facing_of(theta: float) -> Vec3:
+    return (math.sin(theta) + 0.0, 0.0, math.cos(theta) + 0.0)
+
+
+def wrap_angle(a: float) -> float:
+    """Wrap to (-pi, pi]."""
+    a = math.fmod(a + math.pi, 2.0 * math.pi)
+    if a <= 0.0:
+        a += 2.0 * math.pi
+    return a - math.pi
+
+
+def _known(names, what: str) -> str:
+    names = sorted(names)
+    if not names:
+        return f"the scene has no {what}s"
+    return f"known {what}s: " + ", ".join(f'"{n}"' for n in names)
+
+
+def _anchor_text(clause: str, a: Anchor) -> str:
+    if a.kind == "strip" and a.edge == "end" and clause == "at":
+        body = f'strip("{a.name}").end'
+    elif a.kind == "strip" and a.edge == "start" and clause == "until":
+        body = f'strip("{a.name}").start'
+    else:
+        body = f'{a.kind}("{a.name}")'
+    text = f"{clause} {body}"
+    if a.offset:
+        text += f" {'+' if a.offset > 0 else '-'} {fmt_time(abs(a.offset))}"
+    return text
+
+
+def _check_finite(value: float, what: str, loc: Tuple[int, int]) -> float:
+    value = float(value)
+    if not math.isfinite(value):
+        raise ScriptError(f"expected a finite {what}, found {value!r}", *loc)
+    return value
+
+
+class _Resolver:
+    def __init__(self, markers: Markers, strips: Strips):
+        self.markers = dict(markers or {})
+        self.strips = dict(strips or {})
+
+    def anchor_times(self, a: Anchor, clause_loc: Optional[Loc]) -> Tuple[float, float]:
+        """(start, end) of an anchor: equal for instants, the strip's span for 'span'."""
+        loc = loc_of(a.loc, clause_loc)
+        if a.kind == "marker":
+            if a.name not in self.markers:
+                raise ScriptError(f'unknown marker "{a.name}": '
+                                  f"{_known(self.markers, 'marker')}", *loc)
+            t = _check_finite(self.markers[a.name], f'time for marker "{a.name}"', loc)
+            return t + a.offset, t + a.offset
+        if a.kind == "strip":
+            if a.name not in self.strips:
+                raise ScriptError(f'unknown strip "{a.name}": '
+                                  f"{_known(self.strips, 'strip')}", *loc)
+            s, e = self.strips[a.name]
+            s = _check_finite(s, f'start for strip "{a.name}"', loc)
+            e = _check_finite(e, f'end for strip "{a.name}"', loc)
+            if e <= s:
+                raise ScriptError(f'strip "{a.name}" has no length (start {fmt_time(s)} s, '
+                                  f"end {fmt_time(e)} s)", *loc)
+            if a.edge == "span":
+                return s, e
+            t = (e if a.edge == "end" else s) + a.offset
+            return t, t
+        raise ScriptError(f"unknown anchor kind {a.kind!r}: expected marker or strip", *loc)
+
+    def instant(self, value, clause: str, clause_loc: Optional[Loc],
+                anchors: List[str]) -> float:
+        if isinstance(value, Anchor):
+            anchors.append(_anchor_text(clause, value))
+            t, _ = self.anchor_times(value, clause_loc)
+        else:
+            t = _check_finite(value, f"time after '{clause}'", loc_of(clause_loc))
+        if t < 0.0:
+            raise ScriptError(f"'{clause}' resolves to {fmt_time(t)} s: expected a time >= 0 s "
+                              f"(t = 0 is the scene's first frame)", *loc_of(
+                                  getattr(value, "loc", None), clause_loc))
+        return t
+
+
+def _command_kind(cmd: Command) -> str:
+    if isinstance(cmd, Walk):
+        return "walk"
+    if isinstance(cmd, Turn):
+        return "turn"
+    if isinstance(cmd, Wait):
+        return "wait"
+    raise TypeError(f"not a script command: {cmd!r}")
+
+
+def _span(cmd: Command, kind: str, prev_end: float, prev_line: Optional[int],
+          res: _Resolver, anchors: List[str]) -> Tuple[float, float]:
+    """Absolute (start, end) of one command."""
+    tm = cmd.timing
+    cmd_loc = loc_of(cmd.loc)
+    start = end = None
+    if isinstance(tm.during, Anchor):
+        if tm.at is not None or tm.until is not None:
+            raise ScriptError(f'\'during strip("{tm.during.name}")\' fixes both the start and '
+                              f"the end; it cannot be combined with 'at' or 'until'",
+                              *loc_of(tm.loc_during, cmd.loc))
+        anchors.append(_anchor_text("during", tm.during))
+        start, end = res.anchor_times(tm.during, tm.loc_during)
+        if start < 0.0:
+            raise ScriptError(f'strip "{tm.during.name}" starts at {fmt_time(start)} s, before '
+                              f"the scene's first frame (t = 0)", *loc_of(tm.during.loc,
+                                                                          tm.loc_during))
+    else:
+        duration = None
+        if tm.during is not None:
+            duration = _check_finite(tm.during, "duration after 'during'",
+                                     loc_of(tm.loc_during, cmd.loc))
+            if duration <= 0.0:
+                raise ScriptError(f"expected a duration > 0 s after 'during', found "
+                                  f"{duration!r}", *loc_of(tm.loc_during, cmd.loc))
+        at = res.instant(tm.at, "at", tm.loc_at, anchors) if tm.at is not None else None
+        until = res.instant(tm.until, "until", tm.loc_until, anchors) \
+            if tm.until is not None else None
+        if at is not None and until is not None and duration is not None:
+            raise ScriptError("'at', 'until' and 'during' together give three constraints for "
+                              "two unknowns (start, end); keep two of them",
+                              *loc_of(tm.loc_during, cmd.loc))
+        if duration is None and until is None:
+            raise ScriptError(f"a {kind} needs a time: expected 'during T' or 'until T', "
+                              f"found neither", *cmd_loc)
+        if at is not None:
+            start = at
+            end = until if until is not None else at + duration
+        elif until is not None and duration is not None:
+            start, end = until - duration, until
+        else:
+            start = prev_end
+            end = until if until is not None else prev_end + duration
+        if end <= start:
+            where = loc_of(tm.loc_until, cmd.loc)
+            raise ScriptError(f"this {kind} would end at {fmt_time(end)} s, not after its start "
+                              f"at {fmt_time(start)} s: expected an end later than the start",
+                              *where)
+    if start < prev_end - TIME_TOLERANCE:
+        where = loc_of(tm.loc_at, tm.loc_during, tm.loc_until, cmd.loc)
+        before = f"line {prev_line}" if prev_line is not None else "the previous command"
+        raise ScriptError(f"overlapping times: this {kind} starts at {fmt_time(start)} s but "
+                          f"the command on {before} runs until {fmt_time(prev_end)} s; "
+                          f"commands cannot overlap (start this one at or after "
+                          f"{fmt_time(prev_end)} s)", *where)
+    if start < prev_end:        # within the rounding tolerance: starts right at the end
+        start = prev_end
+    return float(start), float(end)
+
+
 def resolve(script: Script, figure: Figure = Figure(), markers: Markers | None = None,
             strips: Strips | None = None, default_first_foot: str = "right") -> Timeline:
-    """Resolve anchors and sequencing; raise ScriptError for infeasible or contradictory input."""
-    raise NotImplementedError
+    """Resolve anchors and sequencing; raise ScriptError for infeasible or contradictory input.
+
+    Feasibility of each walk in its time (speed limits) is checked by the planner.
+    """
+    if default_first_foot not in ("left", "right"):
+        raise ValueError(f"default_first_foot must be 'left' or 'right', "
+                         f"got {default_first_foot!r}")
+    res = _Resolver(markers or {}, strips or {})
+    cmds = tuple(script.commands)
+
+    # initial position and facing: from the first walk unless a turn comes before it
+    initial_pos: Vec3 = (0.0, 0.0, 0.0)
+    initial_facing: Vec3 = (0.0, 0.0, 1.0)
+    for cmd in cmds:
+        if isinstance(cmd, Turn):
+            break
+        if isinstance(cmd, Walk):
+            start = cmd.start if cmd.start is not None else (0.0, 0.0, 0.0)
+            _check_point(start, "from", loc_of(cmd.loc_from, cmd.loc))
+            _check_point(cmd.to, "to", loc_of(cmd.loc_to, cmd.loc))
+            initial_pos = tuple(float(c) + 0.0 for c in start)  # type: ignore[assignment]
+            dx, dz = cmd.to[0] - start[0], cmd.to[2] - start[2]
+            if math.hypot(dx, dz) > 0.0:
+                initial_facing = _ground_unit((dx, 0.0, dz))
+            break
+
+    pos, facing = initial_pos, initial_facing
+    pos_line: Optional[int] = None    # line of the command that left the figure at pos
+    prev_end, prev_line = 0.0, None
+    timed: List[TimedCommand] = []
+    for index, cmd in enumerate(cmds):
+        kind = _command_kind(cmd)
+        line = loc_of(cmd.loc)[0]
+        anchors: List[str] = []
+        start, end = _span(cmd, kind, prev_end, prev_line, res, anchors)
+        first_foot = getattr(cmd, "first_foot", None) or default_first_foot
+        if first_foot not in ("left", "right"):
+            raise ScriptError(f"expected first foot 'left' or 'right', found {first_foot!r}",
+                              *loc_of(cmd.loc))
+        beat_times = None
+        start_pos, start_facing = pos, facing
+        if isinstance(cmd, Walk):
+            _check_point(cmd.to, "to", loc_of(cmd.loc_to, cmd.loc))
+            if cmd.start is not None:
+                _check_point(cmd.start, "from", loc_of(cmd.loc_from, cmd.loc))
+                gap = math.dist(cmd.start, pos)
+                if gap > POSITION_TOLERANCE:
+                    where = (f"where the walk on line {pos_line} left it" if pos_line
+                             is not None else "where it starts")
+                    raise ScriptError(
+                        f"from{fmt_vec(cmd.start)} on line {line} contradicts the figure's "
+                        f"position: it "
+                        f"stands at {fmt_vec(pos)}, {where} ({gap:.3f} m away); leave out "
+                        f"'from' to continue from there", *loc_of(cmd.loc_from, cmd.loc))
+            to = tuple(float(c) + 0.0 for c in cmd.to)
+            dx, dz = to[0] - pos[0], to[2] - pos[2]
+            length = math.hypot(dx, dz)
+            if cmd.end_facing is not None:
+                end_facing = _check_facing(cmd.end_facing, loc_of(cmd.loc_facing, cmd.loc))
+            elif length > 0.0:
+                end_facing = _ground_unit((dx, 0.0, dz))
+            else:
+                end_facing = facing
+            if length == 0.0 and _angle_between(facing, end_facing) <= FACING_TOLERANCE:
+                raise ScriptError(f"this walk goes nowhere: to{fmt_vec(to)} is where the figure "
+                                  f"already stands and it does not turn; use 'wait' to stand "
+                                  f"still or give a turn.to(...) line", *loc_of(cmd.loc_to,
+                                                                                cmd.loc))
+            if cmd.beats is not None:
+                beat_times = _beats(cmd, res, start, end)
+                anchors.append(f'steps on markers("{cmd.beats.pattern}")')
+            end_pos = to  # type: ignore[assignment]
+            pos, facing, pos_line = end_pos, end_facing, line
+        elif isinstance(cmd, Turn):
+            end_facing = _check_facing(cmd.facing, loc_of(cmd.loc_facing, cmd.loc))
+            if _angle_between(facing, end_facing) <= FACING_TOLERANCE:
+                raise ScriptError(f"this turn does not turn: the figure already faces "
+                                  f"{fmt_vec(facing)}; use 'wait' to stand still",
+                                  *loc_of(cmd.loc_facing, cmd.loc))
+            end_pos = pos
+            facing = end_facing
+        else:
+            end_facing = facing
+            end_pos = pos
+        timed.append(TimedCommand(index=index, command=cmd, kind=kind, start=start, end=end,
+                                  start_pos=start_pos, end_pos=end_pos,
+                                  start_facing=start_facing, end_facing=end_facing,
+                                  first_foot=first_foot, line=line, beat_times=beat_times,
+                                  anchors=tuple(anchors)))
+        prev_end, prev_line = end, line
+    return Timeline(commands=tuple(timed), start=0.0, end=prev_end if timed else 0.0,
+                    initial_pos=initial_pos, initial_facing=initial_facing)
+
+
+def _angle_between(a: Vec3, b: Vec3) -> float:
+    return abs(wrap_angle(heading_of(b) - heading_of(a)))
+
+
+def _check_point(p: Vec3, what: str, loc: Tuple[int, int]) -> None:
+    for axis, c in zip("xyz", p):
+        if not math.isfinite(float(c)):
+            raise ScriptError(f"expected a finite {axis} coordinate in '{what}(...)', found "
+                              f"{float(c)!r}", *loc)
+        if abs(float(c)) > 10_000.0:
+            raise ScriptError(f"expected a coordinate within 10 km in '{what}(...)', found "
+                              f"{axis} = {float(c)!r}: beyond 10 km", *loc)
+    if float(p[1]) != 0.0:
+        raise ScriptError(f"y must be 0 in '{what}(...)': the figure walks on the ground plane "
+                          f"(y = 0); stairs and slopes are not supported yet (found y = "
+                          f"{float(p[1])!r})", *loc)
+
+
+def _check_facing(v: Vec3, loc: Tuple[int, int]) -> Vec3:
+    for axis, c in zip("xyz", v):
+        if not math.isfinite(float(c)):
+            raise ScriptError(f"expected a finite {axis} in 'turn.to(...)', found "
+                              f"{float(c)!r}", *loc)
+    if float(v[1]) != 0.0:
+        raise ScriptError(f"y must be 0: a facing direction lies on the ground plane (found "
+                          f"y = {float(v[1])!r})", *loc)
+    if math.hypot(float(v[0]), float(v[2])) == 0.0:
+        raise ScriptError("expected a facing direction with x or z non-zero, found (0, 0, 0), "
+                          "which points nowhere", *loc)
+    return _ground_unit(v)
+
+
+def _beats(cmd: Walk, res: _Resolver, start: float, end: float) -> Tuple[float, ...]:
+    pattern = cmd.beats.pattern
+    loc = loc_of(cmd.beats.loc, cmd.loc)
+    matching = sorted(
+        (_check_finite(t, f'time for marker "{n}"', loc), n)
+        for n, t in res.markers.items() if fnmatch.fnmatchcase(n, pattern))
+    inside = [t for t, _ in matching if start < t < end]
+    if not inside:
+        if not matching:
+            raise ScriptError(f'no marker matches "{pattern}": {_known(res.markers, "marker")}',
+                              *loc)
+        shown = ", ".join(f'"{n}" at {fmt_time(t)} s' for t, n in matching[:12])
+        raise ScriptError(f'no marker matching "{pattern}" lies inside this walk '
+                          f"({fmt_time(start)} s to {fmt_time(end)} s); matching markers: "
+                          f"{shown}", *loc)
+    return tuple(float(t) for t in inside)

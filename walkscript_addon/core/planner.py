@@ -1,0 +1,560 @@
+"""The time-exact footprint planner: Timeline -> FootprintPlan (seed section 2).
+
+The model
+=========
+Notation: p = hip height (figure.hip_height, the seed's waist height and the leg length of
+the Froude number), w = figure.step_width (distance between the feet's centre lines),
+L = walking distance, T = the command's time, g = 9.81 m/s^2. Boulic et al. (1990):
+relative speed RV = v/p, relative cycle length RLc = 1.346 sqrt(RV), cycle duration
+Dc = RLc/RV, stance Ds = 0.752 Dc - 0.143, double support per step Dds = Ds - Dc/2.
+
+Steps. A walk is a sequence of steps; step i moves one foot (feet alternate, the first
+one as scripted) from its previous footprint to footprint i. Step length lambda_i is the
+progress of footprint i along the path beyond footprint i-1 (the two feet start side by
+side, so the first step's length is the first foot's travel).
+
+1. Seed estimate (Shibayama et al. 1998): provisional speed s = (L + 1.0 p)/T, VR = s/p,
+   steady step length l_c = 0.672 sqrt(VR) p. It gives the first guess of the step count.
+2. Acceleration and deceleration (our model, after gait-initiation and gait-termination
+   studies summarised by Boulic and van de Panne: the first step from standing is about
+   half to two thirds of a steady step, steady length is reached after about two steps,
+   termination mirrors initiation): lengths are lambda_i = r_i * l with ramp factors
+   r = (0.6, 0.9, 1, ..., 1, 0.9, 0.6) (shorter walks keep the outer factors:
+   n=1: (0.6), n=2: (0.6, 0.6), n=3: (0.6, 0.9, 0.6), n=4: (0.6, 0.9, 0.9, 0.6)).
+   l = L / sum(r), so the arrival footprint lands exactly at L. After the arrival the
+   closing step brings the trailing foot beside the leading one (length 0).
+3. Step count: an integer n. The seed's rule is applied self-consistently: of the
+   candidate counts, the planner takes the n whose resulting steady (longest) step
+   length is closest (in ratio) to 0.672 sqrt(RV_true) p at the *true* steady speed that
+   results from steps 4-5 (the seed's provisional s is the starting guess; with the ramp
+   the true steady speed is higher than s, so without this the steady steps would be
+   too short for their speed).
+4. Step times: tau_i = K * omega_i with weight omega_i = 1 / r_i for the walking steps
+   (time in proportion to the reciprocal of step length, seed), omega = 1 for a turning
+   step on the spot (a steady step's time), omega = 1/0.6 for the closing step (as long
+   as the last walking step). K = T / sum(omega), so the command takes exactly T; the
+   last footprint's t_lift is exactly the command's end. tau_i * lambda_i = K l is the
+   same for every walking step.
+5. True speed per step: v_i = lambda_i / tau_i = r_i^2 l / K (rises 0.36, 0.81, 1 of the
+   steady speed, holds, falls). RV_i = v_i / p.
+6. Contacts per step, from Boulic at RV_i: the double-support fraction of a step is
+   phi = Dds / (Dc/2) = 2 Ds/Dc - 1 = 0.504 - 0.286/Dc (0.26 at RV 1.34). The double
+   support that begins with footprint i's heel strike lasts D_i = phi_i * tau_i (capped
+   at 1.5 phi_i tau_{i+1} so a short next step keeps a swing). Footprint i's heel strikes
+   at t_strike = t_land - 2/3 D_i (heel rocker: the foot rolls flat during the first two
+   thirds of double support), the trailing foot toes off at t_land + 1/3 D_i. The stance
+   foot's heel rises (t_lift) 60 % of the way through the single support that precedes
+   its toe-off (about 34 % of the cycle at normal speed; Perry: heel rise near 31 %).
+   Gait initiation: the first foot toes off after an anticipatory postural adjustment of
+   0.35 tau_1 (0.3-0.6 s in the literature), its heel rising half way through it.
+   Closing step: after the trailing foot's toe-off, 50 % of the remaining time is swing,
+   15 % heel rocker, 35 % the final double support at rest (so the last footprint lands
+   well before the end); the final pair then stays planted: t_lift = t_off = the end of
+   the command, extended over later waits and to the end of the script.
+   Turning steps on the spot use RV = (0.672/tau)^2, the relative speed whose steady step
+   has that step time.
+7. Feasibility (no clamping): the steady (peak) step must satisfy the Froude limit
+   v^2/(g p) <= 0.5 (walk-to-run transition) and RV >= 0.25 (VR_MIN, below which Boulic's
+   model has no data and walking turns into shuffling). Otherwise a ScriptError at the
+   walk's 'during'/'until' names the feasible duration range for that distance, found by
+   bisection on this same model (the peak speed falls monotonically with T).
+
+Turns
+=====
+TURN_LIMIT = 45 deg: a new footprint's direction differs from the footprint it steps
+past (the other foot, planted) by at most 45 deg. Facing changes are split into equal
+increments of at most 45 deg:
+- start turn (the walk's start facing differs from its direction by D0): ceil(|D0|/45)-1
+  steps on the spot, then the first walking step carries the last increment;
+- end turn (end facing differs from the walking direction by D1): the arrival footprint
+  carries the first increment, then ceil(|D1|/45)-1 steps on the spot; the closing foot
+  joins it facing the end direction (a 180 deg end facing takes 3 steps on the spot);
+- a standalone turn (or a zero-length walk that changes facing) steps on the spot:
+  m = ceil(|D|/45) turning steps plus the closing step, more steps if a step would take
+  longer than the slowest steady step (0.672/sqrt(VR_MIN) s), all of equal time; a step
+  faster than the fastest steady step (0.672/sqrt(RV at Froude 0.5)) is an error.
+Feet are placed at the step's centre point +-w/2 along the foot's own right vector
+(right foot on the right); walking centre points lie on the straight path from `from` to
+`to`, so each foot stays on its own side of the path; turning steps on the spot rotate
+about the spot, so a foot never crosses the other's centre line.
+
+Beats (``steps on markers``)
+============================
+Every footfall (t_land) but the closing one lands on a beat, in order; the number of
+walking steps is (beats - turning steps on the spot), lengths as above, times from the
+beats. Each walking step must stay walkable: Froude of its true speed <= 0.5 (too fast)
+and its speed divided by r_i^2 >= VR_MIN p (too slow, the model's steady equivalent);
+turning steps must keep the step-time range above; the closing step needs at least the
+fastest closing time after the last beat. A violation names the beat and why.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from .errors import ScriptError
+from .figure import GRAVITY, Figure
+from .plan import Footprint, FootprintPlan
+from .script import Walk
+from .timeline import (TimedCommand, Timeline, fmt_time, fmt_vec, heading_of, loc_of,
+                       wrap_angle)
+
+# --- constants of the model (see the module docstring) ---------------------------------
+STEP_COEF = 0.672            # seed: steady step length = 0.672 sqrt(VR) p
+SEED_EXTRA = 1.0             # seed: provisional speed (L + 1.0 p) / T
+RAMP = (0.6, 0.9)            # acceleration (and, mirrored, deceleration) step factors
+TURN_WEIGHT = 1.0            # time weight of a turning step on the spot
+CLOSE_WEIGHT = 1.0 / RAMP[0]  # time weight of the closing step
+FROUDE_MAX = 0.5             # walk-to-run transition
+VR_MIN = 0.25                # slowest relative steady speed we call walking
+TURN_LIMIT = math.radians(45.0)
+APA_FRACTION = 0.35          # gait initiation: anticipatory postural adjustment / tau_1
+HEEL_ROCKER = 2.0 / 3.0      # part of the double support before foot flat
+HEEL_RISE = 0.6              # heel rise this far through the preceding single support
+CLOSE_SWING, CLOSE_ROCKER = 0.5, 0.15
+DS_NEXT_CAP = 1.5
+
+_SIDE = {"right": 1.0, "left": -1.0}
+_OTHER = {"right": "left", "left": "right"}
+
+
+def vr_max(p: float) -> float:
+    """Relative speed at the Froude limit: v^2/(g p) = FROUDE_MAX."""
+    return math.sqrt(FROUDE_MAX * GRAVITY / p)
+
+
+def step_time_range(p: float) -> Tuple[float, float]:
+    """(fastest, slowest) steady step time: 0.672/sqrt(RV) over RV in [VR_MIN, vr_max]."""
+    return STEP_COEF / math.sqrt(vr_max(p)), STEP_COEF / math.sqrt(VR_MIN)
+
+
+def double_support_fraction(rv):
+    """Boulic: share of a step in double support, 2 Ds/Dc - 1, at relative speed rv."""
+    rv = np.maximum(np.asarray(rv, dtype=float), 1e-12)
+    dc = 1.346 / np.sqrt(rv)              # RLc / RV = 1.346 sqrt(RV) / RV
+    ds = 0.752 * dc - 0.143
+    return 2.0 * ds / dc - 1.0
+
+
+def ramp_factors(n: int) -> np.ndarray:
+    a, b = RAMP
+    if n <= 0:
+        raise ValueError("a walk has at least one step")
+    if n == 1:
+        return np.array([a])
+    if n == 2:
+        return np.array([a, a])
+    if n == 3:
+        return np.array([a, b, a])
+    r = np.ones(n)
+    r[0] = r[-1] = a
+    r[1] = r[-2] = b
+    return r
+
+
+def _ramp_sums(n: int) -> Tuple[float, float, float]:
+    """(sum r, sum 1/r, max r) of ramp_factors(n), closed form."""
+    a, b = RAMP
+    if n == 1:
+        return a, 1 / a, a
+    if n == 2:
+        return 2 * a, 2 / a, a
+    if n == 3:
+        return 2 * a + b, 2 / a + 1 / b, b
+    return 2 * a + 2 * b + (n - 4), 2 / a + 2 / b + (n - 4), (1.0 if n > 4 else b)
+
+
+def _choose_step_count(L: float, T: float, extra: float, p: float) -> int:
+    """The n whose steady step length best matches 0.672 sqrt(RV_true) p (step 3).
+
+    With l = L/sum(r), K = T/(sum(1/r) + extra): longest step r_max l, its speed
+    r_max^2 l / K; the match condition reduces to l K = 0.672^2 p.
+    """
+    target = STEP_COEF ** 2 * p
+    a, b = RAMP
+    # seed's first guess
+    s = (L + SEED_EXTRA * p) / T
+    l_seed = STEP_COEF * math.sqrt(s / p) * p
+    guesses = {1, 2, 3, 4, max(1, int(round(L / l_seed)))}
+    # for n >= 4: (n - c1)(n + c2) = L T / target, c1 = 4 - 2a - 2b, c2 = 2/a + 2/b - 4 + extra
+    c1 = 4 - 2 * a - 2 * b
+    c2 = 2 / a + 2 / b - 4 + extra
+    q = L * T / target
+    root = 0.5 * ((c1 - c2) + math.sqrt((c1 - c2) ** 2 + 4 * (q + c1 * c2)))
+    for k in (math.floor(root) - 1, math.floor(root), math.floor(root) + 1,
+              math.floor(root) + 2):
+        if k >= 1:
+            guesses.add(int(k))
+    best, best_err = 1, math.inf
+    for n in sorted(guesses):
+        sr, sw, _ = _ramp_sums(n)
+        lk = L * T / (sr * (sw + extra))
+        err = abs(math.log(lk / target))
+        if err < best_err - 1e-12:
+            best, best_err = n, err
+    return best
+
+
+def _turn_counts(d0: float, d1: float) -> Tuple[int, int]:
+    """Turning steps on the spot at the start (n_a) and end (n_b) of a walk whose first
+    walking step carries the start's last increment and whose arrival carries the end's
+    first one."""
+    n_a = max(0, math.ceil(abs(d0) / TURN_LIMIT - 1e-9) - 1)
+    n_b = max(0, math.ceil(abs(d1) / TURN_LIMIT - 1e-9) - 1)
+    return n_a, n_b
+
+
+@dataclass(frozen=True)
+class WalkLayout:
+    n: int                 # walking steps (with progress)
+    n_a: int               # turning steps on the spot before them
+    n_b: int               # turning steps on the spot after the arrival
+    arrival_turns: bool    # the arrival footprint carries the end turn's first increment
+    l: float               # unit step length (steady length when n > 4)
+    K: float               # time unit: tau = K * omega
+    peak_speed: float      # true speed of the longest walking step
+
+
+def walk_layout(L: float, T: float, d0: float, d1: float, p: float) -> WalkLayout:
+    n_a, n_b = _turn_counts(d0, d1)
+    arrival_turns = True
+    while True:
+        extra = (n_a + n_b) * TURN_WEIGHT + CLOSE_WEIGHT
+        n = _choose_step_count(L, T, extra, p)
+        if n == 1 and arrival_turns and abs(d0) > 0 and abs(d1) > 0:
+            # one walking step cannot carry both turns: the end turn goes on the spot
+            arrival_turns = False
+            n_b = math.ceil(abs(d1) / TURN_LIMIT - 1e-9)
+            continue
+        break
+    sr, sw, rmax = _ramp_sums(n)
+    l = L / sr
+    K = T / (sw + extra)
+    return WalkLayout(n, n_a, n_b, arrival_turns, l, K, rmax * rmax * l / K)
+
+
+def feasible_duration_range(distance: float, figure: Figure = Figure(), start_turn: float = 0.0,
+                            end_turn: float = 0.0) -> Tuple[float, float]:
+    """(shortest, longest) time in seconds in which this model can walk ``distance`` metres
+    (turn angles in radians), from the Froude and VR_MIN limits by bisection."""
+    p = figure.hip_height
+    v_hi, v_lo = vr_max(p) * p, VR_MIN * p
+
+    def peak(T):
+        return walk_layout(distance, T, start_turn, end_turn, p).peak_speed
+
+    def bisect(ok_at_hi: bool, v_limit: float) -> float:
+        lo, hi = math.log(1e-4), math.log(1e8)
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            fast = peak(math.exp(mid)) > v_limit
+            # find the T where peak crosses v_limit (peak decreasing in T)
+            if fast:
+                lo = mid
+            else:
+                hi = mid
+            if hi - lo < 1e-13:
+                break
+        return math.exp(hi) if ok_at_hi else math.exp(lo)
+
+    t_min = bisect(True, v_hi)     # smallest T with peak <= v_hi
+    t_max = bisect(False, v_lo)    # largest T with peak >= v_lo
+    return t_min, t_max
+
+
+# ---------------------------------------------------------------------------------------
+# the plan of one moving command: a list of steps
+# ---------------------------------------------------------------------------------------
+
+@dataclass
+class _Rec:
+    """A footprint under construction (mutable until the whole plan is known)."""
+    foot: str
+    position: Tuple[float, float, float]
+    direction: Tuple[float, float, float]
+    t_strike: float
+    t_land: float
+    t_lift: Optional[float]
+    t_off: Optional[float]
+    command: int
+    speed: float
+
+
+def _timing_loc(tc: TimedCommand) -> Tuple[int, int]:
+    tm = tc.command.timing
+    return loc_of(tm.loc_during, tm.loc_until, tm.loc_at, tc.command.loc)
+
+
+def _contacts(T0: float, land: np.ndarray, tau_c: float, phi: np.ndarray):
+    """Contact times of one command's N = len(land) + 1 steps (the last is the closing one).
+
+    land[i]: t_land of footprint i (i < N-1); phi[i]: double-support fraction of step i.
+    Returns strike (N,), land (N,), lift_prev (N,), off_prev (N,): heel rise and toe off of
+    the footprint that the foot moving at step i leaves.
+    """
+    N = len(land) + 1
+    tau = np.diff(land, prepend=T0)                          # steps 0..N-2
+    tau_next = np.append(tau[1:], tau_c)
+    D = phi[:N - 1] * np.minimum(tau, DS_NEXT_CAP * tau_next)
+    strike = land - HEEL_ROCKER * D
+    off_prev = np.empty(N)
+    off_prev[0] = T0 + APA_FRACTION * tau[0]
+    off_prev[1:] = land + (1.0 - HEEL_ROCKER) * D
+    lift_prev = np.empty(N)
+    lift_prev[0] = T0 + 0.5 * (off_prev[0] - T0)
+    lift_prev[1:] = off_prev[:-1] + HEEL_RISE * (strike - off_prev[:-1])
+    rest = tau_c - (1.0 - HEEL_ROCKER) * D[-1]
+    strike_c = off_prev[-1] + CLOSE_SWING * rest
+    land_c = strike_c + CLOSE_ROCKER * rest
+    return (np.append(strike, strike_c), np.append(land, land_c), lift_prev, off_prev)
+
+
+def _right(h: np.ndarray) -> np.ndarray:
+    return np.stack([-np.cos(h), np.zeros_like(h), np.sin(h)], axis=-1)
+
+
+def _facing(h: np.ndarray) -> np.ndarray:
+    return np.stack([np.sin(h), np.zeros_like(h), np.cos(h)], axis=-1)
+
+
+class _Steps:
+    """Arrays describing the N steps of one command (the last is the closing step)."""
+
+    def __init__(self, centre, heading, land, tau_c, phi, speed):
+        self.centre = centre        # (N, 3)
+        self.heading = heading      # (N,)
+        self.land = land            # (N-1,) t_land of all but the closing footprint
+        self.tau_c = tau_c          # closing step time
+        self.phi = phi              # (N,)
+        self.speed = speed          # (N,)
+
+
+def _walk_steps(tc: TimedCommand, figure: Figure) -> _Steps:
+    p = figure.hip_height
+    A = np.array(tc.start_pos, dtype=float)
+    B = np.array(tc.end_pos, dtype=float)
+    delta = B - A
+    L = float(math.hypot(delta[0], delta[2]))
+    d = delta / L
+    th_d = math.atan2(d[0], d[2])
+    th0 = heading_of(tc.start_facing)
+    th1 = heading_of(tc.end_facing)
+    d0 = wrap_angle(th_d - th0)
+    d1 = wrap_angle(th1 - th_d)
+    T = tc.end - tc.start
+    if tc.beat_times is not None:
+        return _beat_steps(tc, figure, L, d, th_d, th0, d0, d1, A, B)
+    lay = walk_layout(L, T, d0, d1, p)
+    v_hi, v_lo = vr_max(p) * p, VR_MIN * p
+    if lay.peak_speed > v_hi * (1 + 1e-12) or lay.peak_speed < v_lo * (1 - 1e-12):
+        t_min, t_max = feasible_duration_range(L, figure, d0, d1)
+        v = lay.peak_speed
+        if v > v_hi:
+            why = (f"its steady speed would be {v:.2f} m/s, Froude number "
+                   f"{v * v / (GRAVITY * p):.2f} above {FROUDE_MAX} (that is running)")
+        else:
+            why = (f"its steady speed would be {v:.3f} m/s, relative speed {v / p:.3f} below "
+                   f"the slowest walk ({VR_MIN} hip heights per second)")
+        turns = ""
+        if abs(d0) > 1e-9 or abs(d1) > 1e-9:
+            turns = " with its turns"
+        raise ScriptError(f"walk of {L:.2f} m{turns} needs between "
+                          f"{math.ceil(t_min * 100) / 100:.2f} s and "
+                          f"{math.floor(t_max * 100) / 100:.2f} s; got {fmt_time(T)} s: {why}",
+                          *_timing_loc(tc))
+    n, n_a, n_b = lay.n, lay.n_a, lay.n_b
+    r = ramp_factors(n)
+    omega = np.concatenate([np.full(n_a, TURN_WEIGHT), 1.0 / r, np.full(n_b, TURN_WEIGHT)])
+    tau = lay.K * omega
+    land = tc.start + np.cumsum(tau)
+    tau_c = tc.end - land[-1]
+    lam = r * lay.l
+    speed = np.concatenate([np.zeros(n_a), lam / tau[n_a:n_a + n], np.zeros(n_b + 1)])
+    return _assemble_walk(tc, figure, n, n_a, n_b, lay.arrival_turns, lam, land, tau_c, speed,
+                          A, B, d, th_d, th0, d0, d1)
+
+
+def _assemble_walk(tc, figure, n, n_a, n_b, arrival_turns, lam, land, tau_c, speed, A, B, d,
+                   th_d, th0, d0, d1) -> _Steps:
+    p = figure.hip_height
+    N = n_a + n + n_b + 1
+    prog = np.cumsum(lam)
+    centre = np.empty((N, 3))
+    centre[:n_a] = A
+    centre[n_a:n_a + n] = A + np.outer(prog, d)
+    centre[n_a + n - 1] = B                      # the arrival lands exactly on `to`
+    centre[n_a + n:] = B
+    heading = np.full(N, th_d)
+    inc0 = d0 / (n_a + 1)
+    heading[:n_a] = th0 + inc0 * np.arange(1, n_a + 1)
+    k_end = n_b + (1 if arrival_turns else 0)
+    if k_end > 0:
+        inc1 = d1 / k_end
+        first = n_a + n - 1 if arrival_turns else n_a + n
+        heading[first:first + k_end] = th_d + inc1 * np.arange(1, k_end + 1)
+    heading[-1] = th_d + d1
+    tau = np.diff(land, prepend=tc.start)
+    phi = np.empty(N)
+    rv_walk = speed[n_a:n_a + n] / p
+    phi[n_a:n_a + n] = double_support_fraction(rv_walk)
+    inplace = np.r_[0:n_a, n_a + n:N - 1]
+    phi[inplace] = double_support_fraction((STEP_COEF / tau[inplace]) ** 2)
+    phi[-1] = phi[-2]               # (the closing step has its own fixed split)
+    return _Steps(centre, heading, land, tau_c, phi, speed)
+
+
+def _beat_steps(tc, figure, L, d, th_d, th0, d0, d1, A, B) -> _Steps:
+    p = figure.hip_height
+    beats = np.asarray(tc.beat_times, dtype=float)
+    m = len(beats)
+    walk: Walk = tc.command  # type: ignore[assignment]
+    loc = loc_of(walk.beats.loc if walk.beats is not None else None, walk.loc)
+    n_a, n_b = _turn_counts(d0, d1)
+    arrival_turns = True
+    n = m - n_a - n_b
+    if n == 1 and abs(d0) > 0 and abs(d1) > 0:
+        arrival_turns = False
+        n_b += 1
+        n -= 1
+    if n < 1:
+        need = n_a + n_b + 1 + (0 if arrival_turns else 0)
+        raise ScriptError(f"{m} beat(s) inside this walk, but walking {L:.2f} m with its turns "
+                          f"takes at least {need} steps on beats", *loc)
+    r = ramp_factors(n)
+    lam = r * (L / r.sum())
+    tau = np.diff(beats, prepend=tc.start)
+    t_fast, t_slow = step_time_range(p)
+    v_hi = vr_max(p) * p
+
+    def beat_name(i):
+        return f"beat {i + 1} at {fmt_time(beats[i])} s"
+
+    for i in list(range(n_a)) + list(range(n_a + n, m)):
+        if tau[i] < t_fast - 1e-12:
+            raise ScriptError(f"{beat_name(i)} comes too soon: a turning step on the spot in "
+                              f"{tau[i]:.3f} s is faster than walking allows (at least "
+                              f"{t_fast:.3f} s)", *loc)
+        if tau[i] > t_slow + 1e-12:
+            raise ScriptError(f"{beat_name(i)} comes too late: a turning step on the spot in "
+                              f"{tau[i]:.3f} s is slower than walking allows (at most "
+                              f"{t_slow:.3f} s)", *loc)
+    v = lam / tau[n_a:n_a + n]
+    for k in range(n):
+        i = n_a + k
+        if v[k] > v_hi * (1 + 1e-12):
+            raise ScriptError(f"{beat_name(i)} comes too soon: step {i + 1} of {lam[k]:.2f} m in "
+                              f"{tau[i]:.3f} s is {v[k]:.2f} m/s, Froude number "
+                              f"{v[k] ** 2 / (GRAVITY * p):.2f} above {FROUDE_MAX} (running)",
+                              *loc)
+        if v[k] / (r[k] ** 2) < VR_MIN * p * (1 - 1e-12):
+            raise ScriptError(f"{beat_name(i)} comes too late: step {i + 1} of {lam[k]:.2f} m in "
+                              f"{tau[i]:.3f} s is {v[k]:.3f} m/s, slower than walking allows "
+                              f"(steady relative speed below {VR_MIN})", *loc)
+    tau_c = tc.end - beats[-1]
+    close_min = t_fast * CLOSE_WEIGHT
+    if tau_c < close_min - 1e-12:
+        raise ScriptError(f"the last beat at {fmt_time(beats[-1])} s leaves {tau_c:.3f} s to "
+                          f"bring the feet together before the walk ends at "
+                          f"{fmt_time(tc.end)} s; that needs at least {close_min:.3f} s", *loc)
+    tau_c = min(tau_c, t_slow * CLOSE_WEIGHT)   # a slow close finishes early, then stands
+    speed = np.concatenate([np.zeros(n_a), v, np.zeros(m - n_a - n + 1)])
+    return _assemble_walk(tc, figure, n, n_a, m - n_a - n, arrival_turns, lam, beats, tau_c,
+                          speed, A, B, d, th_d, th0, d0, d1)
+
+
+def _turn_steps(tc: TimedCommand, figure: Figure) -> _Steps:
+    p = figure.hip_height
+    th0 = heading_of(tc.start_facing)
+    th1 = heading_of(tc.end_facing)
+    delta = wrap_angle(th1 - th0)
+    T = tc.end - tc.start
+    t_fast, t_slow = step_time_range(p)
+    m_min = max(1, math.ceil(abs(delta) / TURN_LIMIT - 1e-9))
+    N = max(m_min + 1, math.ceil(T / t_slow - 1e-12))
+    tau = T / N
+    if tau < t_fast - 1e-12:
+        need = (m_min + 1) * t_fast
+        what = "turn on the spot" if tc.kind == "turn" else "turn on the spot (zero-length walk)"
+        raise ScriptError(f"{what} of {math.degrees(abs(delta)):.0f} deg needs at least "
+                          f"{math.ceil(need * 100) / 100:.2f} s ({m_min + 1} steps of at least "
+                          f"{t_fast:.2f} s, at most {math.degrees(TURN_LIMIT):.0f} deg each); "
+                          f"got {fmt_time(T)} s", *_timing_loc(tc))
+    m = N - 1
+    land = tc.start + tau * np.arange(1, N)
+    land[-1] = tc.start + tau * (N - 1)
+    heading = np.empty(N)
+    heading[:m] = th0 + delta * np.arange(1, m + 1) / m
+    heading[-1] = th0 + delta
+    centre = np.tile(np.array(tc.start_pos, dtype=float), (N, 1))
+    phi = np.full(N, float(double_support_fraction((STEP_COEF / tau) ** 2)))
+    return _Steps(centre, heading, land, tc.end - land[-1], phi, np.zeros(N))
+
+
+# ---------------------------------------------------------------------------------------
+# the whole script
+# ---------------------------------------------------------------------------------------
+
+def plan_footsteps(timeline: Timeline, figure: Figure = Figure()) -> FootprintPlan:
+    """The footprints of a whole script. Raises ScriptError if a command cannot be walked."""
+    w = figure.step_width
+    th = heading_of(timeline.initial_facing)
+    P0 = np.array(timeline.initial_pos, dtype=float)
+    pair: Dict[str, _Rec] = {}
+    recs: List[_Rec] = []
+    for foot in ("right", "left"):
+        pos = P0 + _SIDE[foot] * 0.5 * w * _right(np.array([th]))[0]
+        rec = _Rec(foot, _tup(pos), _tup(_facing(np.array([th]))[0]), timeline.start,
+                   timeline.start, None, None, -1, 0.0)
+        pair[foot] = rec
+        recs.append(rec)
+    for tc in timeline.commands:
+        if tc.kind == "wait":
+            continue
+        if tc.kind == "walk" and math.dist(tc.start_pos, tc.end_pos) > 0.0:
+            steps = _walk_steps(tc, figure)
+        else:
+            steps = _turn_steps(tc, figure)
+        _apply(steps, tc, pair, recs, w)
+    for rec in pair.values():
+        rec.t_lift = rec.t_off = timeline.end
+    # deterministic order: t_land, right before left on ties
+    recs.sort(key=lambda r: (r.t_land, 0 if r.foot == "right" else 1))
+    footprints = tuple(Footprint(index=i, foot=r.foot, position=r.position,
+                                 direction=r.direction, t_strike=r.t_strike, t_land=r.t_land,
+                                 t_lift=r.t_lift, t_off=r.t_off, command=r.command,
+                                 speed=r.speed) for i, r in enumerate(recs))
+    return FootprintPlan(figure=figure, timeline=timeline, footprints=footprints)
+
+
+def _tup(v) -> Tuple[float, float, float]:
+    return (float(v[0]) + 0.0, float(v[1]) + 0.0, float(v[2]) + 0.0)
+
+
+def _apply(steps: _Steps, tc: TimedCommand, pair: Dict[str, _Rec], recs: List[_Rec],
+           w: float) -> None:
+    N = len(steps.heading)
+    strike, land, lift_prev, off_prev = _contacts(tc.start, steps.land, steps.tau_c, steps.phi)
+    feet = [tc.first_foot if i % 2 == 0 else _OTHER[tc.first_foot] for i in range(N)]
+    side = np.where(np.array(feet) == "right", 1.0, -1.0)
+    pos = steps.centre + (0.5 * w * side)[:, None] * _right(steps.heading)
+    pos[:, 1] = 0.0
+    dirs = _facing(steps.heading)
+    pos_l, dirs_l = pos.tolist(), dirs.tolist()
+    strike_l, land_l = strike.tolist(), land.tolist()
+    lift_l, off_l = lift_prev.tolist(), off_prev.tolist()
+    speed_l = steps.speed.tolist()
+    for i in range(N):
+        foot = feet[i]
+        prev = pair[foot]
+        prev.t_lift, prev.t_off = lift_l[i], off_l[i]
+        rec = _Rec(foot, (pos_l[i][0] + 0.0, 0.0, pos_l[i][2] + 0.0),
+                   (dirs_l[i][0] + 0.0, 0.0, dirs_l[i][2] + 0.0), strike_l[i], land_l[i],
+                   None, None, tc.index, speed_l[i])
+        pair[foot] = rec
+        recs.append(rec)
+    # the final pair stays planted at least to the end of this command
+    for rec in pair.values():
+        rec.t_lift = rec.t_off = tc.end
