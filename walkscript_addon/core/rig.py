@@ -6,21 +6,37 @@ Conventions (shared by FK, the Blender armature and the exporters):
   positions in that pose, scaled from the file's reference_height to ``height``.
 - Each joint j has a rest frame F_j (3x3, columns = the joint's local x, y, z axes in
   body/world coords), chosen like a Blender bone: local +y points from the joint toward
-  its child. Its rotation axes are local axes of that frame.
+  its child. Its rotation axes are local axes of that frame. (In the JSON, ``frame``
+  lists the three axes as rows, so F_j = array(frame).T.)
 - A joint's local rotation E_j is the Euler rotation of its angles in its ``euler``
   order, Blender's convention: order 'XYZ' means E = Rz @ Ry @ Rx (x applied first).
-  Axes the joint does not have contribute 0.
+  Axes the joint does not have contribute 0. R_a(t) is the right-handed rotation by t
+  radians about the local axis a.
 - Posed world rotation and position (exactly Blender's pose-bone math):
       W_root = R(root_rotation) @ F_root,  P_root = root_position
       W_j = W_parent @ (F_parent.T @ F_j) @ E_j
       P_j = P_parent + W_parent @ F_parent.T @ (rest_j - rest_parent)
+  (the root has no axes; if it had, W_root would be R @ F_root @ E_root.)
+- A point rigidly attached to joint j with rest world position q moves to
+  P_j + W_j @ F_j.T @ (q - rest_j). The sole points (heel, ball, toe) are given as
+  offsets from the ankle (talocrural) at rest; heel and ball ride on the talocrural
+  joint, the toe tip on the metatarsophalangeal joint (``sole_world_points``).
+- ``root_rotation`` is a unit quaternion (w, x, y, z) in world coords.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Tuple
+import json
+import os
+from dataclasses import dataclass, field
+from typing import Dict, Tuple
 
 import numpy as np
+
+AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
+EULER_ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
+DEFAULT_RIG_PATH = os.path.normpath(os.path.join(
+    os.path.dirname(os.path.abspath(__file__)), "..", "..", "rigs", "humanoid34.json"))
+N_AXES = 34
 
 
 @dataclass(frozen=True, eq=False)
@@ -38,16 +54,280 @@ class Rig:
     limits: np.ndarray                 # (34, 2) radians [min, max]
     segments: Tuple[dict, ...]         # simple rigid shapes per joint (see rigs/README.md)
     sole_points: dict                  # {'left'|'right': {'heel'|'ball'|'toe': (3,) offset from ankle at rest}}
+    # optional extras (defaults keep older constructors working)
+    bone_lengths: np.ndarray = field(default=None)   # (J,) metres: bone tail = head + length * local y
+    axis_positive: Tuple[str, ...] = ()              # 34 words: what a positive angle does
+    name: str = "humanoid34"
 
     def joint_index(self, name: str) -> int:
         return self.joint_names.index(name)
 
+    def axis_index(self, axis_id: str) -> int:
+        return self.axis_ids.index(axis_id)
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.joint_names)
+
+    def rest_pose(self, n: int = 1) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(root_position, root_rotation, angles) of the rest pose, repeated n times."""
+        return (np.tile(self.rest_positions[0], (n, 1)), np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)),
+                np.zeros((n, len(self.axis_ids))))
+
+
+# --------------------------------------------------------------------------- rotations
+
+def axis_rotation(letter: str, angle: np.ndarray) -> np.ndarray:
+    """(...,) radians -> (..., 3, 3) right-handed rotation about local axis x | y | z."""
+    angle = np.asarray(angle, dtype=float)
+    c, s = np.cos(angle), np.sin(angle)
+    out = np.zeros(angle.shape + (3, 3))
+    i = AXIS_INDEX[letter]
+    j, k = (i + 1) % 3, (i + 2) % 3
+    out[..., i, i] = 1.0
+    out[..., j, j] = c
+    out[..., k, k] = c
+    out[..., k, j] = s
+    out[..., j, k] = -s
+    return out
+
+
+def euler_matrix(angles_xyz: np.ndarray, order: str) -> np.ndarray:
+    """(..., 3) angles about local x, y, z -> (..., 3, 3) with Blender's order convention:
+    order 'XYZ' -> Rz @ Ry @ Rx (the first letter is applied first)."""
+    a = np.asarray(angles_xyz, dtype=float)
+    m = axis_rotation(order[0].lower(), a[..., AXIS_INDEX[order[0].lower()]])
+    for letter in order[1:]:
+        letter = letter.lower()
+        m = axis_rotation(letter, a[..., AXIS_INDEX[letter]]) @ m
+    return m
+
+
+def matrix_to_euler(m: np.ndarray, order: str) -> np.ndarray:
+    """Inverse of ``euler_matrix``: (..., 3, 3) -> (..., 3) angles about x, y, z.
+
+    The middle angle is in [-pi/2, pi/2]. Works by permuting coordinates so the order
+    becomes 'XYZ' (an odd permutation flips the sense of every rotation)."""
+    m = np.asarray(m, dtype=float)
+    idx = [AXIS_INDEX[c.lower()] for c in order]
+    perm = np.zeros((3, 3))
+    for row, col in enumerate(idx):
+        perm[row, col] = 1.0
+    sign = float(np.round(np.linalg.det(perm)))
+    mp = perm @ m @ perm.T
+    b = np.arcsin(np.clip(-mp[..., 2, 0], -1.0, 1.0))
+    a = np.arctan2(mp[..., 2, 1], mp[..., 2, 2])
+    c = np.arctan2(mp[..., 1, 0], mp[..., 0, 0])
+    out = np.zeros(m.shape[:-2] + (3,))
+    out[..., idx[0]] = sign * a
+    out[..., idx[1]] = sign * b
+    out[..., idx[2]] = sign * c
+    return out
+
+
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    """(..., 4) unit quaternions (w, x, y, z) -> (..., 3, 3)."""
+    q = np.asarray(q, dtype=float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    out = np.empty(q.shape[:-1] + (3, 3))
+    out[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    out[..., 0, 1] = 2 * (x * y - w * z)
+    out[..., 0, 2] = 2 * (x * z + w * y)
+    out[..., 1, 0] = 2 * (x * y + w * z)
+    out[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    out[..., 1, 2] = 2 * (y * z - w * x)
+    out[..., 2, 0] = 2 * (x * z - w * y)
+    out[..., 2, 1] = 2 * (y * z + w * x)
+    out[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    return out
+
+
+def matrix_to_quat(m: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) rotations -> (..., 4) unit quaternions (w, x, y, z), w >= 0."""
+    m = np.asarray(m, dtype=float)
+    tr = m[..., 0, 0] + m[..., 1, 1] + m[..., 2, 2]
+    cand = np.stack([
+        1 + tr,
+        1 + m[..., 0, 0] - m[..., 1, 1] - m[..., 2, 2],
+        1 - m[..., 0, 0] + m[..., 1, 1] - m[..., 2, 2],
+        1 - m[..., 0, 0] - m[..., 1, 1] + m[..., 2, 2]], axis=-1)
+    k = np.argmax(cand, axis=-1)
+    s = np.sqrt(np.maximum(np.take_along_axis(cand, k[..., None], -1)[..., 0], 1e-300)) * 2
+    # the four classic branches, each numerically safe where its candidate is largest
+    q0 = np.stack([s / 4, (m[..., 2, 1] - m[..., 1, 2]) / s, (m[..., 0, 2] - m[..., 2, 0]) / s,
+                   (m[..., 1, 0] - m[..., 0, 1]) / s], -1)
+    q1 = np.stack([(m[..., 2, 1] - m[..., 1, 2]) / s, s / 4, (m[..., 0, 1] + m[..., 1, 0]) / s,
+                   (m[..., 0, 2] + m[..., 2, 0]) / s], -1)
+    q2 = np.stack([(m[..., 0, 2] - m[..., 2, 0]) / s, (m[..., 0, 1] + m[..., 1, 0]) / s, s / 4,
+                   (m[..., 1, 2] + m[..., 2, 1]) / s], -1)
+    q3 = np.stack([(m[..., 1, 0] - m[..., 0, 1]) / s, (m[..., 0, 2] + m[..., 2, 0]) / s,
+                   (m[..., 1, 2] + m[..., 2, 1]) / s, s / 4], -1)
+    q = np.where((k == 0)[..., None], q0, np.where((k == 1)[..., None], q1,
+                 np.where((k == 2)[..., None], q2, q3)))
+    q = q * np.where(q[..., :1] < 0, -1.0, 1.0)
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def yaw_matrix(yaw: np.ndarray) -> np.ndarray:
+    """Rotation about world +Y (heading): yaw 0 faces +Z, yaw pi/2 faces +X."""
+    return axis_rotation("y", yaw)
+
+
+def heading_of(direction: np.ndarray) -> np.ndarray:
+    """(..., 3) ground directions -> yaw angle with yaw_matrix(yaw) @ (0,0,1) == direction."""
+    d = np.asarray(direction, dtype=float)
+    return np.arctan2(d[..., 0], d[..., 2])
+
+
+# --------------------------------------------------------------------------- loading
 
 def load_rig(height: float = 1.70, path: str | None = None) -> Rig:
-    raise NotImplementedError
+    """Read the rig file (default rigs/humanoid34.json), scaled to ``height`` metres."""
+    height = float(height)
+    if not np.isfinite(height) or height <= 0:
+        raise ValueError(f"figure height must be a positive number of metres, got {height!r}")
+    path = path or DEFAULT_RIG_PATH
+    with open(path, "r", encoding="utf-8") as fh:
+        doc = json.load(fh)
+    ref = float(doc["reference_height"])
+    scale = height / ref
+    joints = doc["joints"]
+    names = tuple(j["name"] for j in joints)
+    if len(set(names)) != len(names):
+        raise ValueError(f"{path}: duplicate joint names")
+    if names[0] != "humanoid_root" or joints[0]["parent"] is not None:
+        raise ValueError(f"{path}: the first joint must be humanoid_root with parent null")
+    parents = []
+    for i, j in enumerate(joints):
+        if i == 0:
+            parents.append(-1)
+            continue
+        p = j["parent"]
+        if p not in names[:i]:
+            raise ValueError(f"{path}: joint {j['name']!r}: parent {p!r} must be listed before it")
+        parents.append(names.index(p))
+    rest = np.array([j["position"] for j in joints], dtype=float) * scale
+    frames = np.array([np.array(j["frame"], dtype=float).T for j in joints])
+    for name, f in zip(names, frames):
+        if not np.allclose(f.T @ f, np.eye(3), atol=1e-6) or np.linalg.det(f) < 0.999:
+            raise ValueError(f"{path}: joint {name!r}: frame is not a right-handed orthonormal basis")
+    orders = tuple(j.get("euler", "XYZ").upper() for j in joints)
+    for name, o in zip(names, orders):
+        if o not in EULER_ORDERS:
+            raise ValueError(f"{path}: joint {name!r}: euler order {o!r} is not one of {EULER_ORDERS}")
+    lengths = np.array([float(j.get("length", 0.0)) for j in joints]) * scale
+    axes = doc["axes"]
+    if len(axes) != N_AXES:
+        raise ValueError(f"{path}: expected exactly {N_AXES} axes, found {len(axes)}")
+    ids = tuple(a["id"] for a in axes)
+    if len(set(ids)) != len(ids):
+        raise ValueError(f"{path}: duplicate axis ids")
+    seen = set()
+    for a in axes:
+        if a["joint"] not in names:
+            raise ValueError(f"{path}: axis {a['id']!r}: unknown joint {a['joint']!r}")
+        if a["axis"] not in AXIS_INDEX:
+            raise ValueError(f"{path}: axis {a['id']!r}: axis must be x, y or z")
+        key = (a["joint"], a["axis"])
+        if key in seen:
+            raise ValueError(f"{path}: axis {a['id']!r}: joint {a['joint']!r} has two {a['axis']} axes")
+        seen.add(key)
+        if not a["min_deg"] < a["max_deg"]:
+            raise ValueError(f"{path}: axis {a['id']!r}: min_deg must be below max_deg")
+    sole = {}
+    for side in ("left", "right"):
+        sole[side] = {k: np.array(v, dtype=float) * scale for k, v in doc["sole_points"][side].items()}
+    segs = []
+    for s in doc.get("segments", []):
+        s2 = dict(s)
+        s2["center"] = [c * scale for c in s["center"]]
+        s2["size"] = [c * scale for c in s["size"]]
+        segs.append(s2)
+    return Rig(
+        height=height, joint_names=names, parents=np.array(parents, dtype=int),
+        rest_positions=rest, frames=frames, euler_orders=orders, axis_ids=ids,
+        axis_names=tuple(a["name"] for a in axes),
+        axis_joint=np.array([names.index(a["joint"]) for a in axes], dtype=int),
+        axis_letter=tuple(a["axis"] for a in axes),
+        limits=np.radians(np.array([[a["min_deg"], a["max_deg"]] for a in axes], dtype=float)),
+        segments=tuple(segs), sole_points=sole, bone_lengths=lengths,
+        axis_positive=tuple(a.get("positive", "") for a in axes),
+        name=str(doc.get("name", "humanoid34")))
+
+
+# --------------------------------------------------------------------------- FK
+
+def joint_euler_angles(rig: Rig, angles: np.ndarray) -> np.ndarray:
+    """(n, 34) axis angles -> (n, J, 3) per-joint angles about local x, y, z."""
+    angles = np.asarray(angles, dtype=float)
+    out = np.zeros(angles.shape[:-1] + (rig.n_joints, 3))
+    letters = np.array([AXIS_INDEX[c] for c in rig.axis_letter])
+    out[..., rig.axis_joint, letters] = angles
+    return out
 
 
 def forward_kinematics(rig: Rig, root_position: np.ndarray, root_rotation: np.ndarray,
                        angles: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-    """(n,3), (n,4) wxyz, (n,34) -> world joint positions (n,J,3) and rotations (n,J,3,3)."""
-    raise NotImplementedError
+    """(n,3), (n,4) wxyz, (n,34) -> world joint positions (n,J,3) and rotations (n,J,3,3).
+
+    The rotations are the posed frames W_j (columns = the joint's local axes in world
+    coords). Vectorised over frames; loops over joints only."""
+    root_position = np.atleast_2d(np.asarray(root_position, dtype=float))
+    root_rotation = np.atleast_2d(np.asarray(root_rotation, dtype=float))
+    angles = np.atleast_2d(np.asarray(angles, dtype=float))
+    n = angles.shape[0]
+    if angles.shape[1] != len(rig.axis_ids):
+        raise ValueError(f"angles must have {len(rig.axis_ids)} columns, got {angles.shape[1]}")
+    if root_position.shape != (n, 3) or root_rotation.shape != (n, 4):
+        raise ValueError("root_position (n,3), root_rotation (n,4) and angles (n,34) disagree on n")
+    J = rig.n_joints
+    ja = joint_euler_angles(rig, angles)
+    has_axes = np.zeros(J, dtype=bool)
+    has_axes[rig.axis_joint] = True
+    pos = np.empty((n, J, 3))
+    rot = np.empty((n, J, 3, 3))
+    F = rig.frames
+    R = quat_to_matrix(root_rotation)
+    rot[:, 0] = R @ F[0]
+    if has_axes[0]:
+        rot[:, 0] = rot[:, 0] @ euler_matrix(ja[:, 0], rig.euler_orders[0])
+    pos[:, 0] = root_position
+    for j in range(1, J):
+        p = rig.parents[j]
+        rel = F[p].T @ F[j]
+        off = F[p].T @ (rig.rest_positions[j] - rig.rest_positions[p])
+        w = rot[:, p] @ rel
+        if has_axes[j]:
+            w = w @ euler_matrix(ja[:, j], rig.euler_orders[j])
+        rot[:, j] = w
+        pos[:, j] = pos[:, p] + rot[:, p] @ off
+    return pos, rot
+
+
+def attached_point(rig: Rig, positions: np.ndarray, rotations: np.ndarray, joint: int,
+                   rest_point: np.ndarray) -> np.ndarray:
+    """World positions (n,3) of a point rigidly attached to ``joint`` (rest world coords)."""
+    local = rig.frames[joint].T @ (np.asarray(rest_point, float) - rig.rest_positions[joint])
+    return positions[:, joint] + rotations[:, joint] @ local
+
+
+def sole_world_points(rig: Rig, positions: np.ndarray, rotations: np.ndarray) -> Dict[str, Dict[str, np.ndarray]]:
+    """{'left'|'right': {'heel'|'ball'|'toe': (n,3)}} from an FK result."""
+    out: Dict[str, Dict[str, np.ndarray]] = {}
+    for side, s in (("left", "l"), ("right", "r")):
+        ankle = rig.joint_index(f"{s}_talocrural")
+        toe = rig.joint_index(f"{s}_metatarsophalangeal")
+        base = rig.rest_positions[ankle]
+        pts = {}
+        for name, off in rig.sole_points[side].items():
+            j = toe if name == "toe" else ankle
+            pts[name] = attached_point(rig, positions, rotations, j, base + off)
+        out[side] = pts
+    return out
+
+
+def within_limits(rig: Rig, angles: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    """(n,34) -> (n,34) bool: each angle inside its axis limits (radians, with tolerance)."""
+    a = np.asarray(angles, dtype=float)
+    return (a >= rig.limits[:, 0] - tol) & (a <= rig.limits[:, 1] + tol)
