@@ -30,11 +30,11 @@ ROOT_Y = 0.560             # humanoid_root / sacroiliac: centre of the pelvis
 VL5_Y = 0.600
 VC7_Y = 0.835
 SKULLBASE_Y = 0.890        # just above chin height (0.870)
-# foot: ankle above a point 19 % of the foot length from the heel; ball (the
+# foot: ankle above a point 25 % of the foot length from the heel (as com.py assumes); ball (the
 # metatarsophalangeal joint, on the sole line) at 72 % of the foot length from the heel.
-HEEL_BACK = 0.19 * FOOT_LEN
-BALL_FWD = 0.53 * FOOT_LEN
-TOE_FWD = 0.81 * FOOT_LEN
+HEEL_BACK = 0.25 * FOOT_LEN
+BALL_FWD = 0.47 * FOOT_LEN
+TOE_FWD = 0.75 * FOOT_LEN
 
 HIP_X = HIP_WIDTH / 4.0
 SHOULDER_X = SHOULDER_WIDTH / 2.0
