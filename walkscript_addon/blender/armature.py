@@ -44,7 +44,11 @@ def side_of(name: str) -> str:
 
 
 def bone_lengths(rig) -> np.ndarray:
-    """A display length per bone: to the child it points at, else a short stub."""
+    """A display length per bone: the rig's own if it has them, else to the child the
+    bone points at, else a short stub. (Lengths do not change the pose math.)"""
+    own = getattr(rig, "bone_lengths", None)
+    if own is not None and len(own) == len(rig.joint_names) and np.all(np.asarray(own) > 0):
+        return np.asarray(own, dtype=float)
     J = len(rig.joint_names)
     stub = 0.04 * rig.height
     lengths = np.full(J, stub)

@@ -1,0 +1,175 @@
+"""Headless WalkScript: generate a walk and write a .blend, the plan JSON, a contact sheet
+and exports. The same arguments work both ways:
+
+    blender -b [scene.blend] --python scripts/walkscript_batch.py -- ARGS
+    python scripts/walkscript_batch.py ARGS          (a Python with the bpy module)
+
+ARGS:
+    --script FILE | --text NAME   the walk script: a file, or a text block of the .blend
+    --blend FILE                  open this .blend first (with plain python; under
+                                  blender pass the .blend before --python instead,
+                                  or use this too)
+    --out-blend FILE              save the scene with the generated character
+    --plan-json FILE              the footprint plan as JSON (same as the core CLI's
+                                  ``plan FILE --json --fps F``)
+    --preview FILE.png            a contact sheet: frames of the walk rendered with Workbench
+    --height M  --fps F  --name NAME  --first-foot left|right
+    --wrl/--x3d/--glb/--bvh FILE  exports of the generated character
+
+Exit codes: 0 done; 2 bad script (``file:line:col: message`` on stderr); 1 anything else
+(a message on stderr).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+class BatchError(Exception):
+    """A problem with the arguments or the environment (exit code 1)."""
+
+
+def script_args(argv):
+    """The arguments meant for this script: after ``--`` when Blender runs it."""
+    if "--" in argv:
+        return argv[argv.index("--") + 1:]
+    return argv[1:]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="walkscript_batch",
+        description="Generate a WalkScript walk headless (blender -b --python or python).")
+    src = ap.add_mutually_exclusive_group(required=True)
+    src.add_argument("--script", metavar="FILE", help="walk script file")
+    src.add_argument("--text", metavar="NAME", help="text block of the opened .blend")
+    ap.add_argument("--blend", metavar="FILE", help="open this .blend first")
+    ap.add_argument("--out-blend", metavar="FILE")
+    ap.add_argument("--plan-json", metavar="FILE")
+    ap.add_argument("--preview", metavar="PNG")
+    ap.add_argument("--height", type=float, default=1.70, help="figure height in metres (1.70)")
+    ap.add_argument("--fps", type=float, default=None,
+                    help="frame rate to set on the scene (default: the scene's, 24 for a new one)")
+    ap.add_argument("--name", default="walker", help="character name (walker)")
+    ap.add_argument("--first-foot", choices=("left", "right"), default="right")
+    for fmt in ("wrl", "x3d", "glb", "bvh"):
+        ap.add_argument(f"--{fmt}", metavar="FILE", help=f"export the walk as .{fmt}")
+    return ap
+
+
+def set_scene_fps(scene, fps: float):
+    """Set render.fps / fps_base so that their ratio is ``fps`` (29.97 -> 30 / 1.001...)."""
+    if not (math.isfinite(fps) and fps > 0):
+        raise BatchError(f"--fps must be a positive number, not {fps}")
+    whole = int(math.ceil(fps - 1e-9))
+    scene.render.fps = whole
+    scene.render.fps_base = whole / fps
+
+
+def run(args) -> int:
+    if ROOT not in sys.path:
+        sys.path.insert(0, ROOT)
+    import bpy
+    from walkscript_addon.core.errors import ScriptError
+    from walkscript_addon.core.plan import plan_to_json
+    from walkscript_addon.blender.generate import generate_walk
+
+    if args.height <= 0 or not math.isfinite(args.height):
+        raise BatchError(f"--height must be a positive number of metres, not {args.height}")
+    if args.blend:
+        if not os.path.isfile(args.blend):
+            raise BatchError(f"--blend: no such file: {args.blend}")
+        bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
+    scene = bpy.context.scene
+    if args.fps is not None:
+        set_scene_fps(scene, args.fps)
+
+    if args.script:
+        source = args.script
+        try:
+            with open(args.script, encoding="utf-8") as fh:
+                text = fh.read()
+        except OSError as err:
+            raise BatchError(f"--script: cannot read {args.script}: {err.strerror}")
+        text_block = ""
+    else:
+        block = bpy.data.texts.get(args.text)
+        if block is None:
+            have = ", ".join(sorted(t.name for t in bpy.data.texts)) or "none"
+            raise BatchError(f"--text: no text block {args.text!r} in "
+                             f"{bpy.data.filepath or 'the scene'} (text blocks: {have})")
+        source, text, text_block = args.text, block.as_string(), block.name
+
+    try:
+        result = generate_walk(bpy.context, text, name=args.name, height=args.height,
+                               first_foot=args.first_foot, text_block=text_block)
+    except ScriptError as err:
+        print(f"{source}:{err.line}:{err.col}: {err.message}", file=sys.stderr)
+        return 2
+    gen = result.generated
+    print(f"walkscript: {args.name}: {len(gen.timeline.commands)} command(s), "
+          f"{len(gen.plan.footprints)} footprints, frames {scene.frame_start}.."
+          f"{result.frame_end:.6g} at {gen.motion.fps:.6g} fps")
+
+    if args.plan_json:
+        _write_json(args.plan_json, plan_to_json(gen.plan, gen.motion.fps))
+        print(f"walkscript: wrote {args.plan_json}")
+    if args.out_blend:
+        path = os.path.abspath(args.out_blend)
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        bpy.ops.wm.save_as_mainfile(filepath=path, check_existing=False)
+        print(f"walkscript: wrote {args.out_blend}")
+    if args.preview:
+        from walkscript_addon.blender.preview import render_contact_sheet
+        render_contact_sheet(bpy.context, result, args.preview)
+        print(f"walkscript: wrote {args.preview}")
+    exports = [(fmt, getattr(args, fmt)) for fmt in ("wrl", "x3d", "glb", "bvh")
+               if getattr(args, fmt)]
+    if exports:
+        from walkscript_addon.blender import exports as exp
+        for fmt, path in exports:
+            getattr(exp, f"export_{fmt}")(result.armature, path)
+            print(f"walkscript: wrote {path}")
+    return 0
+
+
+def _write_json(path, data):
+    path = os.path.abspath(path)
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    tmp = path + ".tmp"
+    with open(tmp, "w", encoding="utf-8") as fh:
+        json.dump(data, fh, indent=2)
+        fh.write("\n")
+    os.replace(tmp, path)
+
+
+def main(argv=None) -> int:
+    argv = sys.argv if argv is None else argv
+    parser = build_parser()
+    try:
+        args = parser.parse_args(script_args(argv))
+    except SystemExit as exc:          # argparse already printed usage + message
+        return 1 if exc.code else 0
+    try:
+        return run(args)
+    except BatchError as err:
+        print(f"walkscript_batch: {err}", file=sys.stderr)
+        return 1
+    except Exception as err:  # noqa: BLE001 - the batch's contract: a message, exit 1
+        import traceback
+        traceback.print_exc()
+        print(f"walkscript_batch: {type(err).__name__}: {err}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    if code:
+        sys.exit(code)
