@@ -364,3 +364,36 @@ def test_round_trip_keeps_command_lines(script):
     parsed = parse(format_script(script))
     lines = [c.loc.line for c in parsed.commands]
     assert lines == sorted(set(lines)) and all(line >= 1 for line in lines)
+
+
+# -- details -----------------------------------------------------------------------------
+
+def test_byte_order_mark_and_tabs_are_spaces():
+    assert parse("\ufeffwalk\tfrom(-5,0,0)\tto(5,0,0) during10.0 rightfirst\n"
+                 "turn.to(0,0,1)") == SEED_SCRIPT
+
+
+def test_wait_number_location_is_the_number():
+    wait = one("wait   2.5")
+    assert wait.timing.loc_during == Loc(1, 8)
+
+
+def test_comment_line_between_walk_and_turn_makes_a_standalone_turn():
+    script = parse("walk to(1,0,0) during 2\n# then\nturn.to(0,0,1) during 1")
+    assert script.commands[0].end_facing is None
+    assert script.commands[1] == Turn((0.0, 0.0, 1.0), Timing(during=1.0))
+    assert script.commands[1].loc.line == 3
+
+
+def test_many_commands_keep_their_lines():
+    text = "".join(f"walk to({i % 7},0,{i % 5}) during 1\n# note {i}\n" for i in range(300))
+    script = parse(text)
+    assert len(script.commands) == 300
+    assert [c.loc.line for c in script.commands] == list(range(1, 601, 2))
+
+
+def test_non_ascii_lookalike_is_not_a_keyword():
+    from walkscript_addon.core.errors import ScriptError
+    with pytest.raises(ScriptError) as info:
+        parse("wal\u212a to(1,0,0)")          # KELVIN SIGN, lower() == 'k'
+    assert (info.value.line, info.value.col) == (1, 1)

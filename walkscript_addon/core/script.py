@@ -14,6 +14,20 @@ A time that a command is pinned to is a ``Time``: either a plain number of secon
     until   -> absolute end
     during  -> duration in seconds, or an Anchor of kind 'strip' meaning the strip's
                whole span (start AND end)
+
+The language itself (syntax, timing rules, errors) is described in docs/language.md.
+``parse(text)`` checks everything that can be checked from the text alone and raises
+``ScriptError`` (only) with the 1-based line and column of the offending token. The
+source locations it records, for later stages' errors:
+
+    Walk.loc / Turn.loc / Wait.loc     the command keyword ('walk', 'turn', 'wait')
+    Walk.loc_from, Walk.loc_to         the 'from' / 'to' keyword
+    Walk.loc_facing                    the 'turn' of the attached ``turn.to(...)`` line
+    Turn.loc_facing                    the '(' of the turn's direction vector
+    Timing.loc_at/_until/_during       the clause keyword (for ``wait 2``: the number)
+    Anchor.loc                         the 'marker' / 'strip' keyword
+    BeatSteps.loc                      the 'steps' keyword
+Columns count characters (a tab is one column); lines are ``text.split("\n")``.
 """
 from __future__ import annotations
 
@@ -172,7 +186,7 @@ def _tokenize_line(line: str, lineno: int) -> List[_Tok]:
         col = i + 1
         if ch == "#":
             break
-        if ch.isspace():
+        if ch.isspace() or ch == "\ufeff":     # a byte-order mark counts as a space
             i += 1
         elif ch.isdigit() and ch.isascii() or (ch == "." and line[i + 1:i + 2].isdigit()
                                                and line[i + 1].isascii()):
@@ -198,6 +212,7 @@ def _tokenize_line(line: str, lineno: int) -> List[_Tok]:
             if m is None:
                 raise ScriptError(f"unexpected character {ch!r}", lineno, col)
             text = m.group()
+            # Only ASCII words can be keywords: 'K' (Kelvin sign).lower() is 'k'.
             toks.append(_Tok("word", text, text.lower() if text.isascii() else text,
                              lineno, col))
             i += len(text)
@@ -623,7 +638,7 @@ def format_script(script: Script) -> str:
             t = cmd.timing
             if t.during is None and t.until is None:
                 raise ValueError("cannot write a Wait with no duration ('during' or 'until')")
-            if isinstance(t.during, float) and t.at is None and t.until is None:
+            if not isinstance(t.during, Anchor) and t.at is None and t.until is None:
                 lines.append(f"wait {_num(t.during)}")
             else:
                 lines.append("wait" + _clauses(t))
