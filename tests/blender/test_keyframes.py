@@ -26,6 +26,7 @@ def test_bulk_keys_are_exact_and_linear(ws, scene):
     assert len(bag.fcurves) == 3
     for i, fc in enumerate(fcs):
         assert fc.data_path == "location" and fc.array_index == i
+        assert fc.group is not None and fc.group.name == "probe"
         assert len(fc.keyframe_points) == n
         co = np.empty(2 * n, dtype=np.float32)
         fc.keyframe_points.foreach_get("co", co)

@@ -65,13 +65,21 @@ def write_channels(channelbag, frames: np.ndarray, channels: Sequence[Channel]) 
     co[:, 0] = frames
     interp = np.full(n, _linear_enum(), dtype=np.int32)
     fcurves = []
+    groups = {}
     for ch in channels:
         values = np.asarray(ch.values, dtype=np.float64)
         if values.shape != (n,):
             raise ValueError(f"{ch.data_path}[{ch.index}]: {values.shape} values for {n} frames")
         if not np.all(np.isfinite(values)):
             raise ValueError(f"{ch.data_path}[{ch.index}]: non-finite values in the motion")
-        fc = channelbag.fcurves.new(ch.data_path, index=ch.index, group_name=ch.group)
+        fc = channelbag.fcurves.new(ch.data_path, index=ch.index)
+        if ch.group:
+            # (4.5's fcurves.new has no group_name; assigning the group works on both)
+            grp = groups.get(ch.group)
+            if grp is None:
+                grp = channelbag.groups.get(ch.group) or channelbag.groups.new(ch.group)
+                groups[ch.group] = grp
+            fc.group = grp
         kp = fc.keyframe_points
         kp.add(n)
         co[:, 1] = values
