@@ -283,10 +283,9 @@ def _stored_markers(inputs: dict) -> Dict[str, float]:
 
 
 def generated_characters(scene) -> List[bpy.types.Object]:
-    """Armatures in ``scene`` that carry generation inputs, by name."""
-    return sorted((o for o in scene.objects
-                   if o.type == 'ARMATURE' and INPUTS_KEY in o.keys()),
-                  key=lambda o: o.name)
+    """Generated armatures in ``scene`` (the ones carrying generation inputs), by name."""
+    from .character import characters
+    return characters(scene)
 
 
 @dataclass(frozen=True)

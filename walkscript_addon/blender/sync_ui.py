@@ -14,7 +14,7 @@ from bpy.props import BoolProperty, StringProperty
 from ..core.errors import ScriptError
 from . import sync
 
-PARENT_PANEL = "VIEW3D_PT_walkscript"   # the WalkScript sidebar panel (panels.py)
+from ..panels import PARENT_PANEL     # the WalkScript sidebar panel
 
 
 def _character(context, name: str = ""):
