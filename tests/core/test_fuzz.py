@@ -14,7 +14,8 @@ VALID = [
     '# stroll\nwalk to(1,0,2) at marker("cue") + 0.5 until strip("music") leftfirst\n'
     "turn.to(-1,0,0)\nwait 2.5\nturn.to(0,0,1) during 1.5\n",
     'walk from(0,0,0) to(4,0,0) during strip("narration") steps on markers("beat*")\n'
-    'wait until marker("door \\"slam\\"") # hold\n',
+    'wait until marker("door \\"slam\\"") # hold\n'
+    'wait at strip("music").end until strip("next").start - 0.5\n',
     "WALK TO(1e1,0,-.5) AT 1 DURING 2.\nwait during 3\nwalk to(0,0,0) until 20 during 4\n",
 ]
 

@@ -157,6 +157,11 @@ def test_timing_locations():
     ('at strip("s") + 0.5', "at", Anchor("strip", "s", "start", 0.5)),
     ('until strip("s") - 2', "until", Anchor("strip", "s", "end", -2.0)),
     ('at marker("cue") + 0', "at", Anchor("marker", "cue", "time", 0.0)),
+    ('at strip("s").end', "at", Anchor("strip", "s", "end", 0.0)),
+    ('at strip("s").START', "at", Anchor("strip", "s", "start", 0.0)),
+    ('until strip("s").start - 1', "until", Anchor("strip", "s", "start", -1.0)),
+    ('until strip ( "s" ) . end', "until", Anchor("strip", "s", "end", 0.0)),
+    ('at strip("s").end+2', "at", Anchor("strip", "s", "end", 2.0)),
     ('AT MARKER("Cue")', "at", Anchor("marker", "Cue", "time", 0.0)),
 ])
 def test_anchors(clause, field, anchor):
@@ -267,12 +272,14 @@ def test_format_every_construct():
     text = ('walk to(1,0,0) at marker("a \\"b\\"") - 0.5 until strip("s") leftfirst '
             'steps on markers("beat*")\n'
             'turn.to(0,0,1) during strip("t")\n'
+            'wait at strip("m").end until strip("n").start\n'
             "wait 2\n"
             "wait at 1 until 3\n")
     out = format_script(parse(text))
     assert out == ('walk to(1.0, 0.0, 0.0) at marker("a \\"b\\"") - 0.5 until strip("s") '
                    'leftfirst steps on markers("beat*")\n'
                    'turn.to(0.0, 0.0, 1.0) during strip("t")\n'
+                   'wait at strip("m").end until strip("n").start\n'
                    "wait 2.0\n"
                    "wait at 1.0 until 3.0\n")
     assert parse(out) == parse(text)
@@ -288,7 +295,8 @@ def test_format_empty_script():
     Script((Walk(to=(math.nan, 0.0, 0.0)),)),
     Script((Walk(to=(1.0, 0.0, 0.0), timing=Timing(at=Anchor("marker", "a\nb"))),)),
     Script((Walk(to=(1.0, 0.0, 0.0), timing=Timing(during=Anchor("marker", "a"))),)),
-    Script((Walk(to=(1.0, 0.0, 0.0), timing=Timing(at=Anchor("strip", "a", "end"))),)),
+    Script((Walk(to=(1.0, 0.0, 0.0), timing=Timing(at=Anchor("strip", "a", "span"))),)),
+    Script((Walk(to=(1.0, 0.0, 0.0), timing=Timing(until=Anchor("marker", "a", "end"))),)),
     Script((Walk(to=(1.0, 0.0, 0.0),
                  timing=Timing(during=Anchor("strip", "a", "span", 1.0))),)),
     Script((Walk(to=(1.0, 0.0, 0.0), first_foot="middle"),)),
@@ -316,8 +324,8 @@ def anchor(edge):
     return st.builds(Anchor, st.just(kind), name, st.just(edge), offs)
 
 
-def time(edge_for_strip):
-    return st.one_of(seconds, anchor("time"), anchor(edge_for_strip))
+def time():
+    return st.one_of(seconds, anchor("time"), anchor("start"), anchor("end"))
 
 
 @st.composite
@@ -328,9 +336,9 @@ def timings(draw, need_end=False):
         + (() if need_end else ([], ["a"]))))
     kw = {}
     if "a" in shape:
-        kw["at"] = draw(time("start"))
+        kw["at"] = draw(time())
     if "u" in shape:
-        kw["until"] = draw(time("end"))
+        kw["until"] = draw(time())
     if "d" in shape:
         kw["during"] = draw(during if len(shape) == 1 else positive)
     at, until, d = kw.get("at"), kw.get("until"), kw.get("during")

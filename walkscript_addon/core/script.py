@@ -59,8 +59,9 @@ class Anchor:
 
     kind: 'marker' (a timeline marker's time) or 'strip' (a sound/VSE strip).
     name: the marker or strip name as written (case-sensitive, as Blender's are).
-    edge: for strips used with ``at``/``until``: 'start' or 'end'; for ``during``: 'span'.
-          For markers always 'time'.
+    edge: for strips used with ``at``/``until``: 'start' or 'end' (``at strip("s")`` is
+          'start', ``until strip("s")`` is 'end'; ``strip("s").start`` / ``.end`` say it
+          explicitly); for ``during``: 'span'. For markers always 'time'.
     offset: seconds added after resolution (``at marker("cue") + 0.5``).
     """
     kind: str
@@ -346,9 +347,20 @@ class _LineParser:
 
     # -- clauses ------------------------------------------------------------------------
     def anchor(self, kw: _Tok, edge: str) -> Anchor:
-        """``marker("m")`` or ``strip("s")``, then an optional ``+ off`` / ``- off``."""
+        """``marker("m")`` or ``strip("s")`` (with ``at``/``until`` optionally ``.start`` or
+        ``.end``), then an optional ``+ off`` / ``- off``."""
         kind = kw.value
         name = self.name(kw, f"{kind} name")
+        if kind == "strip" and self.peek().is_punct("."):
+            dot = self.take()
+            if edge == "span":
+                raise self.fail(dot, "'during strip(...)' is the strip's whole span; "
+                                     "'.start' and '.end' go with 'at' or 'until'")
+            tok = self.take()
+            if not tok.is_word("start", "end"):
+                raise self.fail(tok, f"expected 'start' or 'end' after 'strip(...).', found "
+                                     f"{tok.found()}")
+            edge = tok.value
         offset = 0.0
         op = self.peek()
         if op.is_punct("+", "-"):
@@ -592,11 +604,14 @@ def _quote(name: str) -> str:
 def _time(clause: str, value: Time) -> str:
     if not isinstance(value, Anchor):
         return f"{clause} {_num(value)}"
-    edge = {"at": "start", "until": "end", "during": "span"}[clause]
-    if value.kind not in ("marker", "strip") or (value.kind == "marker" and clause == "during") \
-            or value.edge != ("time" if value.kind == "marker" else edge):
+    default = {"at": "start", "until": "end", "during": "span"}[clause]
+    edges = {"marker": ("time",) if clause != "during" else (),
+             "strip": ("span",) if clause == "during" else ("start", "end")}
+    if value.edge not in edges.get(value.kind, ()):
         raise ValueError(f"cannot write {value!r} after '{clause}'")
     text = f"{clause} {value.kind}({_quote(value.name)})"
+    if value.kind == "strip" and value.edge != default:
+        text += f".{value.edge}"
     if value.offset != 0.0 and clause == "during":
         raise ValueError(f"cannot write an offset on 'during strip(...)': {value!r}")
     if value.offset != 0.0:
