@@ -15,12 +15,16 @@ side, so the first step's length is the first foot's travel).
 
 1. Seed estimate (Shibayama et al. 1998): provisional speed s = (L + 1.0 p)/T, VR = s/p,
    steady step length l_c = 0.672 sqrt(VR) p. It gives the first guess of the step count.
-2. Acceleration and deceleration (our model, after gait-initiation and gait-termination
-   studies summarised by Boulic and van de Panne: the first step from standing is about
-   half to two thirds of a steady step, steady length is reached after about two steps,
+2. Acceleration and deceleration (the seed leaves this to "a suitable model"; ours
+   follows gait-initiation and termination studies, e.g. Breniere & Do 1986, Jian et al.
+   1993, and van de Panne's and Boulic's start/stop handling: the first step from
+   standing is about 70 % of a steady step and takes about 1.4 steady step times
+   including the postural adjustment, steady length is reached by the third step, and
    termination mirrors initiation): lengths are lambda_i = r_i * l with ramp factors
-   r = (0.6, 0.9, 1, ..., 1, 0.9, 0.6) (shorter walks keep the outer factors:
-   n=1: (0.6), n=2: (0.6, 0.6), n=3: (0.6, 0.9, 0.6), n=4: (0.6, 0.9, 0.9, 0.6)).
+   r = (0.7, 0.9, 1, ..., 1, 0.9, 0.7) (shorter walks keep the outer factors:
+   n=1: (0.7), n=2: (0.7, 0.7), n=3: (0.7, 0.9, 0.7), n=4: (0.7, 0.9, 0.9, 0.7)).
+   Start plus stop then cost about 3 steady steps (2.5 p) of time over a steady walk of
+   the same length, more than the seed's provisional allowance of 1.0 p, hence step 3.
    l = L / sum(r), so the arrival footprint lands exactly at L. After the arrival the
    closing step brings the trailing foot beside the leading one (length 0).
 3. Step count: an integer n. The seed's rule is applied self-consistently: of the
@@ -31,11 +35,11 @@ side, so the first step's length is the first foot's travel).
    too short for their speed).
 4. Step times: tau_i = K * omega_i with weight omega_i = 1 / r_i for the walking steps
    (time in proportion to the reciprocal of step length, seed), omega = 1 for a turning
-   step on the spot (a steady step's time), omega = 1/0.6 for the closing step (as long
-   as the last walking step). K = T / sum(omega), so the command takes exactly T; the
-   last footprint's t_lift is exactly the command's end. tau_i * lambda_i = K l is the
+   step on the spot (a steady step's time), omega = 1/0.7 for the closing step (as long
+   as the first, termination mirroring initiation). K = T / sum(omega), so the command
+   takes exactly T; the last footprint's t_lift is exactly the command's end. tau_i * lambda_i = K l is the
    same for every walking step.
-5. True speed per step: v_i = lambda_i / tau_i = r_i^2 l / K (rises 0.36, 0.81, 1 of the
+5. True speed per step: v_i = lambda_i / tau_i = r_i^2 l / K (rises 0.49, 0.81, 1 of the
    steady speed, holds, falls). RV_i = v_i / p.
 6. Contacts per step, from Boulic at RV_i: the double-support fraction of a step is
    phi = Dds / (Dc/2) = 2 Ds/Dc - 1 = 0.504 - 0.286/Dc (0.26 at RV 1.34). The double
@@ -61,11 +65,13 @@ side, so the first step's length is the first foot's travel).
 
 Turns
 =====
-TURN_LIMIT = 45 deg: a new footprint's direction differs from the footprint it steps
-past (the other foot, planted) by at most 45 deg. Facing changes are split into equal
+TURN_LIMIT = 45 deg: each step turns the figure by at most 45 deg, i.e. a new footprint's
+direction differs from the other foot's planted footprint (the one it steps past) by at
+most 45 deg, about the range of hip rotation; the swinging foot itself may pivot up to
+twice that in the air, as in a human step turn. Facing changes are split into equal
 increments of at most 45 deg:
-- start turn (the walk's start facing differs from its direction by D0): ceil(|D0|/45)-1
-  steps on the spot, then the first walking step carries the last increment;
+- start turn (the walk's start facing differs from its direction by D0): ceil(|D0|/45)
+  steps on the spot, so the first walking step leaves a foot already square to the path;
 - end turn (end facing differs from the walking direction by D1): the arrival footprint
   carries the first increment, then ceil(|D1|/45)-1 steps on the spot; the closing foot
   joins it facing the end direction (a 180 deg end facing takes 3 steps on the spot);
@@ -105,7 +111,7 @@ from .timeline import (TimedCommand, Timeline, fmt_time, fmt_vec, heading_of, lo
 # --- constants of the model (see the module docstring) ---------------------------------
 STEP_COEF = 0.672            # seed: steady step length = 0.672 sqrt(VR) p
 SEED_EXTRA = 1.0             # seed: provisional speed (L + 1.0 p) / T
-RAMP = (0.6, 0.9)            # acceleration (and, mirrored, deceleration) step factors
+RAMP = (0.7, 0.9)            # acceleration (and, mirrored, deceleration) step factors
 TURN_WEIGHT = 1.0            # time weight of a turning step on the spot
 CLOSE_WEIGHT = 1.0 / RAMP[0]  # time weight of the closing step
 FROUDE_MAX = 0.5             # walk-to-run transition
@@ -199,10 +205,10 @@ def _choose_step_count(L: float, T: float, extra: float, p: float) -> int:
 
 
 def _turn_counts(d0: float, d1: float) -> Tuple[int, int]:
-    """Turning steps on the spot at the start (n_a) and end (n_b) of a walk whose first
-    walking step carries the start's last increment and whose arrival carries the end's
-    first one."""
-    n_a = max(0, math.ceil(abs(d0) / TURN_LIMIT - 1e-9) - 1)
+    """Turning steps on the spot at the start (n_a: the whole start turn, so the first
+    walking step starts square to the path) and after the arrival (n_b: the arrival
+    footprint carries the end turn's first increment)."""
+    n_a = math.ceil(abs(d0) / TURN_LIMIT - 1e-9) if abs(d0) > 0.0 else 0
     n_b = max(0, math.ceil(abs(d1) / TURN_LIMIT - 1e-9) - 1)
     return n_a, n_b
 
@@ -221,15 +227,8 @@ class WalkLayout:
 def walk_layout(L: float, T: float, d0: float, d1: float, p: float) -> WalkLayout:
     n_a, n_b = _turn_counts(d0, d1)
     arrival_turns = True
-    while True:
-        extra = (n_a + n_b) * TURN_WEIGHT + CLOSE_WEIGHT
-        n = _choose_step_count(L, T, extra, p)
-        if n == 1 and arrival_turns and abs(d0) > 0 and abs(d1) > 0:
-            # one walking step cannot carry both turns: the end turn goes on the spot
-            arrival_turns = False
-            n_b = math.ceil(abs(d1) / TURN_LIMIT - 1e-9)
-            continue
-        break
+    extra = (n_a + n_b) * TURN_WEIGHT + CLOSE_WEIGHT
+    n = _choose_step_count(L, T, extra, p)
     sr, sw, rmax = _ramp_sums(n)
     l = L / sr
     K = T / (sw + extra)
@@ -388,7 +387,7 @@ def _assemble_walk(tc, figure, n, n_a, n_b, arrival_turns, lam, land, tau_c, spe
     centre[n_a + n - 1] = B                      # the arrival lands exactly on `to`
     centre[n_a + n:] = B
     heading = np.full(N, th_d)
-    inc0 = d0 / (n_a + 1)
+    inc0 = d0 / max(n_a, 1)
     heading[:n_a] = th0 + inc0 * np.arange(1, n_a + 1)
     k_end = n_b + (1 if arrival_turns else 0)
     if k_end > 0:
@@ -415,12 +414,8 @@ def _beat_steps(tc, figure, L, d, th_d, th0, d0, d1, A, B) -> _Steps:
     n_a, n_b = _turn_counts(d0, d1)
     arrival_turns = True
     n = m - n_a - n_b
-    if n == 1 and abs(d0) > 0 and abs(d1) > 0:
-        arrival_turns = False
-        n_b += 1
-        n -= 1
     if n < 1:
-        need = n_a + n_b + 1 + (0 if arrival_turns else 0)
+        need = n_a + n_b + 1
         raise ScriptError(f"{m} beat(s) inside this walk, but walking {L:.2f} m with its turns "
                           f"takes at least {need} steps on beats", *loc)
     r = ramp_factors(n)

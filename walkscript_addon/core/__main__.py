@@ -1,0 +1,172 @@
+"""Command line: print the footprint plan of a walk script, without Blender.
+
+    python -m walkscript_addon.core plan FILE [--json] [--height H] [--fps F]
+                                              [--markers JSON] [--strips JSON]
+                                              [--first-foot left|right] [-o OUT]
+
+FILE is a .walk script ('-' reads standard input). --markers and --strips take JSON text
+or the path of a .json file: markers as {"name": seconds}, strips as
+{"name": [start, end]} (seconds from the scene's frame_start). Without --json a table is
+printed. A script error prints ``FILE: line L, col C: message`` on stderr and exits with
+status 2 (as do bad options).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from typing import List, Optional
+
+from .errors import ScriptError
+from .figure import Figure
+from .plan import FootprintPlan, plan_to_json
+from .planner import plan_footsteps
+from .script import parse
+from .timeline import resolve
+
+EXIT_SCRIPT_ERROR = 2
+
+
+class _UsageError(Exception):
+    pass
+
+
+def _json_arg(text: Optional[str], what: str):
+    if text is None:
+        return {}
+    source = text
+    if os.path.isfile(text):
+        with open(text, encoding="utf-8") as fh:
+            source = fh.read()
+    try:
+        data = json.loads(source)
+    except json.JSONDecodeError as err:
+        raise _UsageError(f"--{what}: expected JSON text or a .json file, {err}") from None
+    if not isinstance(data, dict):
+        raise _UsageError(f"--{what}: expected a JSON object (name -> ...), found "
+                          f"{type(data).__name__}")
+    out = {}
+    for name, value in data.items():
+        try:
+            if what == "markers":
+                t = float(value)
+                if not math.isfinite(t):
+                    raise ValueError
+                out[str(name)] = t
+            else:
+                start, end = (float(v) for v in value)
+                if not (math.isfinite(start) and math.isfinite(end)):
+                    raise ValueError
+                out[str(name)] = (start, end)
+        except (TypeError, ValueError):
+            shape = "seconds" if what == "markers" else "[start, end] seconds"
+            raise _UsageError(f"--{what}: {name!r} must map to {shape}, found "
+                              f"{value!r}") from None
+    return out
+
+
+def _vec(v) -> str:
+    return "(" + ", ".join(f"{c:.3f}".replace("-0.000", "0.000") for c in v) + ")"
+
+
+def _deg(v) -> str:
+    a = math.degrees(math.atan2(v[0], v[2]))
+    return f"{a:7.1f}".replace("-0.0", " 0.0")
+
+
+def format_table(plan: FootprintPlan, fps: float) -> str:
+    fig = plan.figure
+    tl = plan.timeline
+    lines: List[str] = [
+        f"figure: height {fig.height:.2f} m, hip height {fig.hip_height:.3f} m, "
+        f"step width {fig.step_width:.3f} m; {fps:g} fps; "
+        f"{tl.start:.3f} s to {tl.end:.3f} s",
+        "",
+        "commands (facing: heading in degrees, 0 = +Z, 90 = +X):",
+        f"{'#':>3} {'line':>4} {'kind':<5} {'start s':>9} {'end s':>9} {'frames':>17} "
+        f"{'from':>24} {'to':>24} {'facing':>15} {'foot':<5} anchors",
+    ]
+    for tc in tl.commands:
+        frames = f"{tc.start * fps:.2f}-{tc.end * fps:.2f}"
+        facing = f"{_deg(tc.start_facing).strip()}->{_deg(tc.end_facing).strip()}"
+        lines.append(f"{tc.index:>3} {tc.line:>4} {tc.kind:<5} {tc.start:>9.3f} {tc.end:>9.3f} "
+                     f"{frames:>17} {_vec(tc.start_pos):>24} {_vec(tc.end_pos):>24} "
+                     f"{facing:>15} {tc.first_foot:<5} {'; '.join(tc.anchors)}")
+    lines += [
+        "",
+        f"footprints ({len(plan.footprints)}):",
+        f"{'#':>4} {'foot':<5} {'x':>9} {'z':>9} {'heading':>7} {'strike':>8} {'land':>8} "
+        f"{'lift':>8} {'off':>8} {'cmd':>3} {'speed':>6}",
+    ]
+    for f in plan.footprints:
+        lines.append(f"{f.index:>4} {f.foot:<5} {f.position[0]:>9.3f} {f.position[2]:>9.3f} "
+                     f"{_deg(f.direction)} {f.t_strike:>8.3f} {f.t_land:>8.3f} "
+                     f"{f.t_lift:>8.3f} {f.t_off:>8.3f} {f.command:>3} {f.speed:>6.3f}")
+    return "\n".join(lines).replace("-0.000", " 0.000") + "\n"
+
+
+def _plan_command(args) -> int:
+    name = args.file
+    try:
+        if name == "-":
+            text = sys.stdin.read()
+            name = "<stdin>"
+        else:
+            with open(name, encoding="utf-8") as fh:
+                text = fh.read()
+    except OSError as err:
+        print(f"error: cannot read {name}: {err.strerror}", file=sys.stderr)
+        return EXIT_SCRIPT_ERROR
+    try:
+        figure = Figure(args.height)
+        if not (math.isfinite(args.fps) and args.fps > 0):
+            raise _UsageError(f"--fps must be a positive number, got {args.fps!r}")
+        markers = _json_arg(args.markers, "markers")
+        strips = _json_arg(args.strips, "strips")
+    except (ValueError, _UsageError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return EXIT_SCRIPT_ERROR
+    try:
+        script = parse(text)
+        timeline = resolve(script, figure, markers, strips, args.first_foot)
+        plan = plan_footsteps(timeline, figure)
+    except ScriptError as err:
+        print(f"{name}: {err}", file=sys.stderr)
+        return EXIT_SCRIPT_ERROR
+    if args.json:
+        out = json.dumps(plan_to_json(plan, args.fps), indent=2) + "\n"
+    else:
+        out = format_table(plan, args.fps)
+    if args.output:
+        with open(args.output, "w", encoding="utf-8") as fh:
+            fh.write(out)
+    else:
+        sys.stdout.write(out)
+    return 0
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m walkscript_addon.core",
+                                     description="WalkScript core tools (no Blender needed).")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("plan", help="print the footprint plan of a walk script")
+    p.add_argument("file", help="the .walk script ('-' for standard input)")
+    p.add_argument("--json", action="store_true", help="print the plan JSON (docs/plan-json.md)")
+    p.add_argument("--height", type=float, default=1.70, help="figure height in m (default 1.70)")
+    p.add_argument("--fps", type=float, default=24.0,
+                   help="frames per second for the frame columns (default 24)")
+    p.add_argument("--markers", help='markers as JSON {"name": seconds} or a .json file')
+    p.add_argument("--strips", help='strips as JSON {"name": [start, end]} or a .json file')
+    p.add_argument("--first-foot", choices=("left", "right"), default="right",
+                   help="foot that moves first when a command does not say (default right)")
+    p.add_argument("-o", "--output", help="write to this file instead of standard output")
+    args = parser.parse_args(argv)
+    if args.command == "plan":
+        return _plan_command(args)
+    return EXIT_SCRIPT_ERROR   # pragma: no cover (argparse rejects other commands)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
