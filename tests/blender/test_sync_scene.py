@@ -127,8 +127,11 @@ def test_script_references_lists_every_anchor_with_its_clause():
               'wait until marker("door")\n'
               'walk to(6,0,0) at marker("cue") + 0.5 until strip("music") '
               'steps on markers("beat*")\n'
-              'walk to(7,0,0) at strip("music") - 0.25 during 1.5\n')
+              'walk to(7,0,0) at strip("music") - 0.25 during 1.5\n'
+              'walk to(8,0,0) at strip("music").end until strip("narration").start\n')
     refs = sync.script_references(s)
+    assert [r.edge for r in refs] == ["span", "time", "time", "end", "pattern", "start",
+                                      "end", "start"]
     assert [(r.command, r.line, r.kind, r.name, r.text) for r in refs] == [
         (0, 1, "strip", "narration", 'during strip("narration")'),
         (1, 2, "marker", "door", 'until marker("door")'),
@@ -136,6 +139,8 @@ def test_script_references_lists_every_anchor_with_its_clause():
         (2, 3, "strip", "music", 'until strip("music")'),
         (2, 3, "beats", "beat*", 'steps on markers("beat*")'),
         (3, 4, "strip", "music", 'at strip("music") - 0.25'),
+        (4, 5, "strip", "music", 'at strip("music").end'),
+        (4, 5, "strip", "narration", 'until strip("narration").start'),
     ]
 
 
@@ -204,3 +209,18 @@ def test_fingerprint_changes_with_every_timing_input(scene):
         new = sync.scene_fingerprint(scene)
         assert new != fp
         fp = new
+
+
+def test_an_edge_anchor_moves_only_with_its_own_edge(scene):
+    ed = scene.sequence_editor_create()
+    music = ed.strips.new_effect("music", 'COLOR', 1, 25, length=48)      # 1.0 s .. 3.0 s
+    text = ('walk from(0,0,0) to(2,0,0) at strip("music") during 2\n'
+            'walk to(4,0,0) at strip("music").end + 1 during 2\n')
+    obj = _fake_character(scene, text, {}, sync.scene_strips(scene))
+    assert sync.moved_anchors(obj, scene) == []
+    music.frame_final_duration = 60                 # the end moves, the start stays
+    moved = sync.moved_anchors(obj, scene)
+    assert [(m.ref.text, m.old, m.new) for m in moved] == [
+        ('at strip("music").end + 1', (3.0,), (3.5,))]
+    assert moved[0].describe(scene) == 'line 2: at strip("music").end + 1: frame 73 -> frame 85'
+    assert moved[0].describe() == 'line 2: at strip("music").end + 1: 3 s -> 3.5 s'

@@ -133,6 +133,7 @@ class AnchorRef:
 
     kind: 'marker' | 'strip' | 'beats'; name: the marker/strip name, or the glob for beats.
     clause: 'at' | 'until' | 'during' | 'steps'; text: how it reads in the script.
+    edge: for strips the part the command depends on: 'start', 'end' or 'span' (both).
     """
     command: int
     line: int
@@ -141,13 +142,20 @@ class AnchorRef:
     name: str
     text: str
     col: int = 0
+    edge: str = "time"
 
 
-def _anchor_text(a: Anchor) -> str:
-    base = f'{a.kind}("{a.name}")'
+def _anchor_text(clause: str, a: Anchor) -> str:
+    """How the anchor reads in the script (the same text the core's Timeline records)."""
+    from ..core.timeline import fmt_time
+    body = f'{a.kind}("{a.name}")'
+    if a.kind == "strip" and ((clause == "at" and a.edge == "end")
+                              or (clause == "until" and a.edge == "start")):
+        body += f".{a.edge}"
+    text = f"{clause} {body}"
     if a.offset:
-        base += f" + {a.offset:g}" if a.offset > 0 else f" - {-a.offset:g}"
-    return base
+        text += f" {'+' if a.offset > 0 else '-'} {fmt_time(abs(a.offset))}"
+    return text
 
 
 def _loc(obj) -> Tuple[int, int]:
@@ -169,12 +177,12 @@ def script_references(script: Script) -> List[AnchorRef]:
                 if isinstance(value, Anchor):
                     line, col = _loc(value)
                     refs.append(AnchorRef(i, line or cmd_line, clause, value.kind, value.name,
-                                          f"{clause} {_anchor_text(value)}", col))
+                                          _anchor_text(clause, value), col, value.edge))
         beats = getattr(cmd, "beats", None)
         if isinstance(beats, BeatSteps):
             line, col = _loc(beats)
             refs.append(AnchorRef(i, line or cmd_line, "steps", "beats", beats.pattern,
-                                  f'steps on markers("{beats.pattern}")', col))
+                                  f'steps on markers("{beats.pattern}")', col, "pattern"))
     return refs
 
 
@@ -194,15 +202,21 @@ AnchorValue = Union[None, float, Tuple[float, float], Tuple[float, ...]]
 def anchor_value(ref: AnchorRef, markers, strips) -> AnchorValue:
     """The current value a reference resolves to, or None when its name is missing.
 
-    marker -> seconds; strip -> (start, end); beats -> sorted times of matching markers
-    (an empty tuple when none match).
+    marker -> seconds; strip -> (start, end) for a span, (start,) or (end,) for an edge;
+    beats -> sorted times of matching markers (an empty tuple when none match).
     """
     if ref.kind == "marker":
         v = markers.get(ref.name)
         return None if v is None else float(v)
     if ref.kind == "strip":
         v = strips.get(ref.name)
-        return None if v is None else (float(v[0]), float(v[1]))
+        if v is None:
+            return None
+        if ref.edge == "start":
+            return (float(v[0]),)
+        if ref.edge == "end":
+            return (float(v[1]),)
+        return (float(v[0]), float(v[1]))
     if ref.kind == "beats":
         return tuple(sorted(float(t) for n, t in markers.items()
                             if fnmatch.fnmatchcase(n, ref.name)))
