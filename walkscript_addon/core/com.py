@@ -96,6 +96,9 @@ ZMP_ROLL_START_FROM_REST = -0.15   # the first stance after standing starts at t
 ZMP_ROLL_END_TO_REST = 0.45        # the last stance before standing
 APA_BACK = 0.15            # gait initiation: ZMP shifts this far (x foot length) behind the feet
 APA_TOWARD_SWING = 0.3     # ... and this fraction of the way toward the foot about to swing
+CORRECTION_MARGIN = 0.004  # m: corrected reference aims this far inside the polygon
+CORRECTION_TOLERANCE = 0.001   # m: stop correcting once the ZMP is this close to inside
+MAX_CORRECTIONS = 12
 MIN_DT, MAX_DT = 1e-3, 0.05
 _DENSE_BELOW = 400         # segments with fewer unknowns are solved densely
 _TIME_EPS = 1e-9
@@ -253,22 +256,24 @@ def _convex_hull(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
-def _distance_outside(poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    """Distance of each point (m, 2) outside the convex polygon ``poly`` (k, 2), 0 inside."""
-    a = poly
-    b = np.roll(poly, -1, axis=0)
-    e = b - a                                          # (k, 2)
-    rel = pts[:, None, :] - a[None, :, :]              # (m, k, 2)
-    cross = e[None, :, 0] * rel[:, :, 1] - e[None, :, 1] * rel[:, :, 0]
-    # For a counter-clockwise polygon in axes (x, z) the interior is on the left
-    # of every edge in the (x, z) orientation, i.e. cross >= 0 ... computed consistently
-    # with _counter_clockwise (same formula), so inside <=> all cross >= 0.
-    inside = np.all(cross >= -1e-12, axis=1)
-    el2 = np.sum(e * e, axis=1)
-    u = np.clip(np.sum(rel * e[None], axis=2) / el2[None], 0.0, 1.0)
-    closest = a[None] + u[:, :, None] * e[None]
-    dist = np.sqrt(np.min(np.sum((pts[:, None, :] - closest) ** 2, axis=2), axis=1))
-    return np.where(inside, 0.0, dist)
+def _closest_in(poly: np.ndarray, pts: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """For points (m, 2) and counter-clockwise convex polygons, one (k, 2) for all points
+    or one per point (m, k, 2), repeated vertices allowed: the closest point of the
+    polygon to each point and the distance to it (0 inside)."""
+    a = poly if poly.ndim == 3 else poly[None]         # (m|1, k, 2)
+    b = np.roll(a, -1, axis=1)
+    e = b - a
+    rel = pts[:, None, :] - a                          # (m, k, 2)
+    cross = e[..., 0] * rel[..., 1] - e[..., 1] * rel[..., 0]
+    inside = np.all(cross >= -1e-12, axis=1)           # left of every edge
+    el2 = np.maximum(np.sum(e * e, axis=2), 1e-30)
+    u = np.clip(np.sum(rel * e, axis=2) / el2, 0.0, 1.0)
+    closest = a + u[..., None] * e                     # (m, k, 2)
+    d2 = np.sum((pts[:, None, :] - closest) ** 2, axis=2)
+    j = np.argmin(d2, axis=1)
+    rows = np.arange(len(pts))
+    near = np.where(inside[:, None], pts, closest[rows, j])
+    return near, np.where(inside, 0.0, np.sqrt(d2[rows, j]))
 
 
 def _contact_index(plan: FootprintPlan, foot: str, times: np.ndarray
@@ -287,25 +292,20 @@ def _contact_index(plan: FootprintPlan, foot: str, times: np.ndarray
     return fps, np.where(ok, jc, -1)
 
 
-def support_distance(plan: FootprintPlan, times, points) -> np.ndarray:
-    """How far (m) each ground point (x, z) or (x, y, z) lies outside the support polygon
-    at its time: the stance foot's sole rectangle in single support, the convex hull of
-    both soles in double support; 0 inside, +inf if no foot is on the ground."""
+def support_polygons(plan: FootprintPlan, times) -> List[Tuple[np.ndarray, Optional[np.ndarray]]]:
+    """Group the given times by support state: [(indices into times, polygon (k, 2) in
+    (x, z) or None while no foot is on the ground)]. The polygon is the stance foot's sole
+    rectangle in single support, the convex hull of both soles in double support."""
     t = np.asarray(times, dtype=float).reshape(-1)
-    p = np.asarray(points, dtype=float)
-    if p.ndim != 2 or p.shape[0] != len(t) or p.shape[1] not in (2, 3):
-        raise ValueError(f"support_distance: expected {len(t)} points of 2 or 3 "
-                         f"coordinates, got shape {p.shape}")
-    xz = p[:, [0, 2]] if p.shape[1] == 3 else p
     figure = plan.figure
     lf, li = _contact_index(plan, "left", t)
     rf, ri = _contact_index(plan, "right", t)
-    out = np.full(len(t), np.inf)
     keys = li.astype(np.int64) * (len(rf) + 2) + (ri + 1)
     order = np.argsort(keys, kind="stable")
     uniq, starts = np.unique(keys[order], return_index=True)
     bounds = list(starts) + [len(order)]
-    for g, key in enumerate(uniq):
+    groups = []
+    for g in range(len(uniq)):
         members = order[bounds[g]:bounds[g + 1]]
         a, b = li[members[0]], ri[members[0]]
         rects = []
@@ -313,10 +313,28 @@ def support_distance(plan: FootprintPlan, times, points) -> np.ndarray:
             rects.append(foot_rectangle(lf[a], figure))
         if b >= 0:
             rects.append(foot_rectangle(rf[b], figure))
-        if not rects:
-            continue
-        poly = rects[0] if len(rects) == 1 else _convex_hull(np.vstack(rects))
-        out[members] = _distance_outside(poly, xz[members])
+        poly = None if not rects else (rects[0] if len(rects) == 1
+                                       else _convex_hull(np.vstack(rects)))
+        groups.append((members, poly))
+    return groups
+
+
+def _ground_points(points, n: int) -> np.ndarray:
+    p = np.asarray(points, dtype=float)
+    if p.ndim != 2 or p.shape[0] != n or p.shape[1] not in (2, 3):
+        raise ValueError(f"expected {n} points of 2 or 3 coordinates, got shape {p.shape}")
+    return p[:, [0, 2]] if p.shape[1] == 3 else p
+
+
+def support_distance(plan: FootprintPlan, times, points) -> np.ndarray:
+    """How far (m) each ground point (x, z) or (x, y, z) lies outside the support polygon
+    at its time (see ``support_polygons``); 0 inside, +inf if no foot is on the ground."""
+    t = np.asarray(times, dtype=float).reshape(-1)
+    xz = _ground_points(points, len(t))
+    out = np.full(len(t), np.inf)
+    for members, poly in support_polygons(plan, t):
+        if poly is not None:
+            out[members] = _closest_in(poly, xz[members])[1]
     return out
 
 
@@ -580,6 +598,22 @@ class _ToeplitzBandSolver:
                 if 0 <= j < m:
                     A[r_i] += self.t[p + d] * self._h_row(j)
         self.A = A
+        # B: the boundary rows of T_m restricted to the first and last 2p unknowns
+        B = np.zeros((2 * p, 4 * p))
+        cols = list(range(2 * p)) + list(range(m - 2 * p, m))
+        for r_i, i in enumerate(rows):
+            for d in range(-p, p + 1):
+                j = i + d
+                if 0 <= j < m:
+                    B[r_i, cols.index(j)] = self.t[p + d]
+        self.B = B
+
+    def window(self, size: int) -> "_ToeplitzBandSolver":
+        """A solver for the size x size section of the same matrix (cached)."""
+        cache = self.__dict__.setdefault("_windows", {})
+        if size not in cache:
+            cache[size] = _ToeplitzBandSolver(self.t, size)
+        return cache[size]
 
     def _h_row(self, j: int) -> np.ndarray:
         p, m, K = self.p, self.m, self.K
@@ -605,21 +639,15 @@ class _ToeplitzBandSolver:
         if self.dense:
             return np.linalg.solve(self.T, g)
         p, m, L = self.p, self.m, self.L
-        gp = np.zeros((L, g.shape[1]))
-        gp[:m] = g
-        gp[:p] = 0.0
-        gp[m - p:m] = 0.0
-        y = np.fft.irfft(np.fft.rfft(gp, axis=0) / self.sym[:, None], n=L, axis=0)[:m]
-        res = np.zeros((2 * p, g.shape[1]))
-        for r_i, i in enumerate(self.rows):
-            acc = np.zeros(g.shape[1])
-            for d in range(-p, p + 1):
-                j = i + d
-                if 0 <= j < m:
-                    acc += self.t[p + d] * y[j]
-            res[r_i] = g[i] - acc
+        gp = np.zeros((g.shape[1], L))             # one right-hand side per row: FFTs run
+        gp[:, p:m - p] = g[p:m - p].T              # along contiguous memory
+        y = np.fft.irfft(np.fft.rfft(gp, axis=1) / self.sym, n=L, axis=1)[:, :m].T
+        # the 2p boundary rows of T_m (truncated stencil) fix the homogeneous weights
+        edge = np.concatenate([y[:2 * p], y[m - 2 * p:]])       # rows 0..2p-1, m-2p..m-1
+        res = g[self.rows] - self.B @ edge
         gamma = np.linalg.solve(self.A, res.astype(complex))
         K = self.K
+        y = y.copy()
         y[:K] += np.real(self.H_start @ gamma[:p])
         y[m - K:] += np.real(self.H_end @ gamma[p:])
         return y
@@ -647,27 +675,156 @@ def _fast_length(n: int) -> int:
     return best
 
 
-def _solve_segment(t0: float, t1: float, kt: np.ndarray, kp: np.ndarray, m0: np.ndarray,
-                   m1: np.ndarray, kz: float, dt_nominal: float):
-    """CoM nodes of one segment between rest states: times, x, v, a (each (N+1, 2)) and
-    the reference ZMP at the nodes."""
+def _solve_segment(plan: FootprintPlan, t0: float, t1: float, kt: np.ndarray, kp: np.ndarray,
+                   m0: np.ndarray, m1: np.ndarray, kz: float, dt_nominal: float):
+    """CoM nodes of one segment between rest states: times, x, v, a (each (N+1, 2)), the
+    reference ZMP at the nodes (as corrected) and the number of corrections made."""
     N = max(6, int(round((t1 - t0) / dt_nominal)))
     dt = (t1 - t0) / N
     times = t0 + dt * np.arange(N + 1)
     times[-1] = t1
     origin = m0
-    r = _interp(kt, kp, times) - origin
+    r0 = _interp(kt, kp, times) - origin
     pin0, pin1 = m0 - origin, m1 - origin
-    g = _normal_rhs(r, dt, kz, pin0, pin1)
     solver = _ToeplitzBandSolver(_stencil(dt, kz, JERK_WEIGHT), N - 3)
-    y = solver.solve(g)
-    c = np.vstack([np.repeat(pin0[None], 3, axis=0), y, np.repeat(pin1[None], 3, axis=0)])
-    x = (c[:-2] + 4.0 * c[1:-1] + c[2:]) / 6.0 + origin
+    poly = np.zeros((N + 1, 8, 2))        # each node's support polygon, padded to 8 vertices
+    has = np.zeros(N + 1, dtype=bool)
+    for mem, pg in support_polygons(plan, times):
+        if pg is not None:
+            pg = pg - origin
+            poly[mem] = np.vstack([pg, np.repeat(pg[-1:], 8 - len(pg), axis=0)])
+            has[mem] = True
+    zmp_op, _ = _operator_rows(dt, N + 1, kz)
+    m = N - 3                               # free coefficients c[3..N-1]
+    y_free = solver.solve(_normal_rhs(r0, dt, kz, pin0, pin1))
+    full = np.vstack([np.repeat(pin0[None], 3, axis=0), np.zeros((m, 2)),
+                      np.repeat(pin1[None], 3, axis=0)])
+
+    def nodes(y):
+        c = full.copy()
+        c[3:N] = y
+        x = (c[:-2] + 4.0 * c[1:-1] + c[2:]) / 6.0
+        a = (c[:-2] - 2.0 * c[1:-1] + c[2:]) / dt ** 2
+        return c, x, a
+
+    # Support-polygon enforcement (an active set of pinned ZMP samples): where the
+    # pendulum's ZMP leaves the support polygon - the reference asks for more than the
+    # feet can give, typically when starting from rest or stopping - the ZMP at that node
+    # is pinned to the nearest point CORRECTION_MARGIN inside the polygon, as an extra
+    # equality constraint, and the problem is solved again; the least-squares solve then
+    # takes the needed deviation from where the polygon has room (e.g. further back on
+    # the first stance heel). The constraints enter through a Schur complement whose
+    # columns T^-1 u_k are local (computed on windows around the pinned nodes).
+    pins = _ZmpPins(solver, zmp_op, full, N)
+    y = y_free
+    best = None
+    rounds = worse = 0
+    while True:
+        c, x, a = nodes(y)
+        p = x - kz * a
+        near, dist = _closest_in(poly[has], p[has])
+        worst = float(dist.max()) if len(dist) else 0.0
+        score = float(dist.sum())
+        if best is None or score < best[0]:
+            best, worse = (score, y), 0
+        else:
+            worse += 1                      # a plan the feet cannot carry: keep the best
+        if worst <= CORRECTION_TOLERANCE or rounds >= MAX_CORRECTIONS or worse >= 2:
+            break
+        out = dist > CORRECTION_TOLERANCE
+        new = {}
+        for k, q, d in zip(np.flatnonzero(has)[out], near[out], dist[out]):
+            if 1 <= k <= N - 1:             # nodes 0 and N are the pinned rest states
+                new[int(k)] = q + (q - p[k]) * (CORRECTION_MARGIN / d)
+        pins.add(new)
+        y = pins.apply(y_free)
+        rounds += 1
+    y = best[1]
+    c, x, a = nodes(y)
     v = (c[2:] - c[:-2]) / (2.0 * dt)
-    a = (c[:-2] - 2.0 * c[1:-1] + c[2:]) / dt ** 2
+    x = x + origin
     x[0], x[-1] = m0, m1
     v[0] = v[-1] = a[0] = a[-1] = 0.0
-    return times, x, v, a, r + origin
+    return times, x, v, a, r0 + origin, rounds
+
+
+class _ZmpPins:
+    """Equality constraints ZMP(node k) = q_k added to the segment's least-squares problem.
+
+    With y_free = T^-1 g the unconstrained solution, the constrained one is
+    y = y_free - Z (U^T Z)^-1 (U^T y_free - q), Z = T^-1 U, where column k of U is node k's
+    ZMP row restricted to the free coefficients. T^-1 decays like |lambda|^distance, so
+    each column of Z is solved on a window of +-solver.pad samples around its node (the
+    window's edge is invisible there); columns are cached as pins are added."""
+
+    def __init__(self, solver: "_ToeplitzBandSolver", zmp_op: np.ndarray, full: np.ndarray,
+                 N: int):
+        self.solver, self.zmp_op, self.full, self.N = solver, zmp_op, full, N
+        self.targets: dict = {}
+        self.U: dict = {}
+        self.Z: dict = {}
+
+    def _u(self, k: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Free-coefficient indices, their weights and the known part of node k's ZMP."""
+        ci = np.arange(k, k + 3)
+        free = (ci >= 3) & (ci <= self.N - 1)
+        known = sum(self.zmp_op[j] * self.full[ci[j]] for j in range(3) if not free[j])
+        return ci[free] - 3, self.zmp_op[free], np.asarray(known, dtype=float)
+
+    def add(self, pins: dict) -> None:
+        self.targets.update(pins)
+        new = sorted(k for k in pins if k not in self.Z)
+        if not new:
+            return
+        solver, m = self.solver, self.solver.m
+        W = m if solver.dense else solver.pad
+        cols = np.array([k - 3 for k in new])
+        start = 0
+        while start < len(new):
+            stop = start + 1
+            while stop < len(new) and cols[stop] - cols[stop - 1] <= W:
+                stop += 1
+            lo = max(0, int(cols[start]) - W)
+            hi = min(m, int(cols[stop - 1]) + 3 + W)
+            # window sizes rounded up so that later rounds reuse the same solvers
+            hi = min(m, lo + -(-(hi - lo) // 512) * 512)
+            if solver.dense or hi - lo >= m:
+                lo, hi, local = 0, m, solver
+            else:
+                local = solver.window(hi - lo)
+            rhs = np.zeros((hi - lo, stop - start))
+            for j, k in enumerate(new[start:stop]):
+                idx, w, _ = self._u(k)
+                rhs[idx - lo, j] = w
+                self.U[k] = (idx, w)
+            sol = local.solve(rhs)
+            for j, k in enumerate(new[start:stop]):
+                self.Z[k] = (lo, sol[:, j].copy())
+            start = stop
+
+    def apply(self, y_free: np.ndarray) -> np.ndarray:
+        ks = sorted(self.targets)
+        n_s = len(ks)
+        idx = np.zeros((n_s, 3), dtype=np.int64)       # node k's free indices, padded
+        w = np.zeros((n_s, 3))
+        for i, k in enumerate(ks):
+            ii, ww = self.U[k]
+            idx[i, :len(ii)] = ii
+            w[i, :len(ww)] = ww
+        Uy = np.einsum("ij,ijd->id", w, y_free[idx])
+        q = np.array([self.targets[k] - self._u(k)[2] for k in ks])
+        S = np.zeros((n_s, n_s))
+        for jj, kj in enumerate(ks):            # S = U^T Z, column by column
+            lo, z = self.Z[kj]
+            loc = idx - lo
+            ok = (loc >= 0) & (loc < len(z))
+            S[:, jj] = np.sum(np.where(ok, w * z[np.clip(loc, 0, len(z) - 1)], 0.0), axis=1)
+        lam = np.linalg.solve(S, Uy - q)
+        y = y_free.copy()
+        for jj, kj in enumerate(ks):
+            lo, z = self.Z[kj]
+            y[lo:lo + len(z)] -= np.outer(z, lam[jj])
+        return y
 
 
 # ---------------------------------------------------------------------------------------
@@ -716,7 +873,8 @@ def com_trajectory(plan: FootprintPlan, dt: float = 0.01) -> ComTrajectory:
             rest(r0, r1, mid)
         if k + 1 < len(merged):
             s0, s1 = r1, merged[k + 1][0]
-            times, x, v, a, r = _solve_segment(s0, s1, kt, kp, mid, merged[k + 1][2], kz, dt)
+            times, x, v, a, r, _ = _solve_segment(plan, s0, s1, kt, kp, mid, merged[k + 1][2],
+                                                  kz, dt)
             parts_t.append(times)
             parts_x.append(x)
             parts_v.append(v)
