@@ -32,3 +32,42 @@ def datablock_counts(bpy) -> dict:
     out["strips"] = sum(len(s.sequence_editor.strips_all) for s in bpy.data.scenes
                         if s.sequence_editor)
     return out
+
+
+class LayoutRecorder:
+    """Stands in for a panel's ``UILayout`` so that ``Panel.draw`` can run headless: it
+    records every label text, property and operator the draw asks for."""
+
+    def __init__(self, log=None):
+        self.log = [] if log is None else log
+        self.alert = False
+
+    def _child(self):
+        child = LayoutRecorder(self.log)
+        return child
+
+    def row(self, **_kw):
+        return self._child()
+
+    def column(self, **_kw):
+        return self._child()
+
+    def box(self):
+        return self._child()
+
+    def label(self, text="", icon='NONE'):
+        self.log.append(("label", text, icon, self.alert))
+
+    def prop(self, data, name, **_kw):
+        assert hasattr(data, name), name          # a real property of a real datablock
+        self.log.append(("prop", name))
+
+    def operator(self, idname, **_kw):
+        class _Props:
+            pass
+        props = _Props()
+        self.log.append(("operator", idname, props))
+        return props
+
+    def labels(self):
+        return [e[1] for e in self.log if e[0] == "label"]

@@ -8,13 +8,14 @@ from __future__ import annotations
 
 import importlib
 import math
+from types import SimpleNamespace
 
 import bpy
 import numpy as np
 import pytest
 
 from conftest import text_block
-from sync_support import datablock_counts, write_wav
+from sync_support import LayoutRecorder, datablock_counts, write_wav
 
 ANKLES = ("l_talocrural", "r_talocrural")
 NARRATION = 'walk from(-1.5,0,0) to(1.5,0,0) during strip("narration") rightfirst\n'
@@ -309,9 +310,25 @@ def test_sync_panel_rows_show_anchor_frames_and_moves(mods, scene, tmp_path):
     rows = sync.command_rows(obj, scene)
     assert [bool(r.moved) for r in rows] == [False, True, False]
     assert rows[1].moved == ('line 2: until marker("door"): frame 169 -> frame 181',)
-    # the panel draws (as Blender would call it) without errors
+    # the panel, drawn as Blender would call it, shows the same
     panel = bpy.types.WALKSCRIPT_PT_sync
     assert panel.bl_parent_id == "WALKSCRIPT_PT_main"
+    layout = LayoutRecorder()
+    panel.draw(SimpleNamespace(layout=layout), bpy.context)
+    labels = layout.labels()
+    assert ("prop", "walkscript_live_sync") in layout.log
+    assert 'during strip("narration")' in labels and 'until marker("door")' in labels
+    assert "frames 48 - 120" in labels and "frames 120 - 169" in labels
+    moved = [e for e in layout.log if e[0] == "label" and e[1].startswith("moved:")]
+    assert moved == [("label", "moved: frame 169 -> frame 181", 'TIME', True)]
+    (op,) = [e for e in layout.log if e[0] == "operator"]
+    assert op[1] == "walkscript.resync" and op[2].character == obj.name and not op[2].force
+    # re-synced, the flag goes away and the new frames show
+    assert bpy.ops.walkscript.resync() == {'FINISHED'}
+    layout = LayoutRecorder()
+    panel.draw(SimpleNamespace(layout=layout), bpy.context)
+    assert "frames 120 - 181" in layout.labels()
+    assert not [t for t in layout.labels() if t.startswith("moved:")]
     assert strip.name == "narration"
 
 

@@ -449,7 +449,8 @@ def live_sync_check(scene) -> List[str]:
             resync(obj, scene)
             last_errors.pop(name, None)
             done.append(name)
-        except ScriptError as err:
+        except (ScriptError, ValueError, KeyError) as err:
+            # a handler must not raise: the walk stays as it was, the panel shows why
             last_errors[name] = str(err)
             print(f"WalkScript Live Sync: {name}: {err}")
     return done
@@ -458,6 +459,9 @@ def live_sync_check(scene) -> List[str]:
 @persistent
 def _on_depsgraph_update_post(scene, depsgraph=None):
     if _busy or not live_sync_enabled(scene):
+        return
+    # only the scene being edited: regenerating works on the context's scene
+    if scene != getattr(bpy.context, "scene", None):
         return
     live_sync_check(scene)
 
