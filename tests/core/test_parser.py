@@ -97,9 +97,10 @@ def test_negative_zero_time_is_zero():
 
 
 def test_limits_inclusive():
-    walk = one("walk from(-10000,0,10000) to(1e4,0,-1e4) during 1e-9")
+    walk = one("walk from(-10000,0,10000) to(1e4,0,-1e4) during 1e-9 at 1e7")
     assert walk.start == (-10000.0, 0.0, 10000.0)
-    assert walk.timing.during == 1e-9
+    assert walk.timing.during == 1e-9 and walk.timing.at == 1e7
+    assert one('wait 1e7 at marker("m") - 1e7').timing.at.offset == -1e7
 
 
 # -- walk --------------------------------------------------------------------------------
@@ -309,7 +310,7 @@ def test_format_refuses_what_cannot_be_written(script):
 # Strategies that build valid Scripts (what parse() accepts).
 coord = st.floats(-10000, 10000, allow_nan=False)
 seconds = st.floats(0, 1e6, allow_nan=False)
-positive = st.floats(1e-6, 1e6, allow_nan=False)
+positive = st.floats(1e-6, 1e6, allow_nan=False)     # 'until' may be moved up by 1 s
 offset = st.floats(-100, 100, allow_nan=False)
 name = st.text(st.characters(exclude_characters="\n", exclude_categories=("Cs",)),
                min_size=1, max_size=12)

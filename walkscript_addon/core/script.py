@@ -146,6 +146,7 @@ CLAUSES = {
 }
 ALL_CLAUSES = ("during", "at", "until", "leftfirst", "rightfirst", "steps")
 MAX_COORD = 10_000.0                    # metres: "beyond 10 km" is an error
+MAX_SECONDS = 1e7                       # about 115 days: far beyond any Blender timeline
 _NON_FINITE = ("nan", "inf", "infinity")
 _PUNCT = "(),.+-"
 _NUMBER = re.compile(r"(?:[0-9][0-9.]*|\.[0-9][0-9.]*)(?:[eE][+-]?[0-9]*)?")
@@ -284,6 +285,14 @@ class _LineParser:
         return tok
 
     # -- values -------------------------------------------------------------------------
+    def seconds(self, after: str, hint: str, what: str) -> Tuple[float, _Tok, str]:
+        """A number of seconds, |t| <= MAX_SECONDS."""
+        value, first, text = self.number(after, hint)
+        if abs(value) > MAX_SECONDS:
+            raise self.fail(first, f"expected {what} of at most {MAX_SECONDS:g} s (about 115 "
+                                   f"days) after {after}, found '{text}'")
+        return value, first, text
+
     def number(self, after: str, hint: str = "") -> Tuple[float, _Tok, str]:
         """An optionally signed number; returns (value, first token, source text)."""
         first = tok = self.take()
@@ -312,13 +321,19 @@ class _LineParser:
         self.expect_punct(")", f"the {what} {tok.text}")
         return tok.value
 
-    def vector(self, kw: _Tok) -> Tuple[Vec3, List[Tuple[float, _Tok, str]]]:
-        """``(x, y, z)`` after the keyword ``kw``; each coordinate finite and within 10 km."""
+    def vector(self, kw: _Tok, is_direction: bool = False
+               ) -> Tuple[Vec3, List[Tuple[float, _Tok, str]]]:
+        """``(x, y, z)`` after the keyword ``kw``; each coordinate finite and at most 10000
+        (metres for a position: 10 km)."""
         self.expect_punct("(", f"'{kw.text}'")
         parts = []
         for axis, after, sep in (("x", f"'{kw.text}('", ","), ("y", "','", ","),
                                  ("z", "','", ")")):
             value, tok, text = self.number(after, f" (the {axis} coordinate)")
+            if abs(value) > MAX_COORD and is_direction:
+                raise self.fail(tok, f"expected a direction component with |{axis}| <= "
+                                     f"{MAX_COORD:g} (only the direction counts), found "
+                                     f"{axis} = {text}")
             if abs(value) > MAX_COORD:
                 raise self.fail(tok, f"expected a coordinate within 10 km "
                                      f"(|{axis}| <= {MAX_COORD:g} m), found {axis} = {text}: "
@@ -336,7 +351,7 @@ class _LineParser:
         return vec
 
     def direction(self, kw: _Tok) -> Vec3:
-        vec, parts = self.vector(kw)
+        vec, parts = self.vector(kw, is_direction=True)
         if vec[1] != 0.0:
             raise self.fail(parts[1][1], f"y must be 0: a facing direction lies on the ground "
                                          f"plane (found y = {parts[1][2]})")
@@ -369,7 +384,7 @@ class _LineParser:
             if nxt.is_punct("+", "-"):
                 raise self.fail(nxt, f"expected a number after '{op.text}', found "
                                      f"{nxt.found()}")
-            value, _, _ = self.number(f"'{op.text}'", " (an offset in seconds)")
+            value, _, _ = self.seconds(f"'{op.text}'", " (an offset in seconds)", "an offset")
             offset = -value + 0.0 if op.value == "-" else value
             if edge == "span":
                 raise self.fail(op, "an offset cannot follow 'during strip(...)': the span is "
@@ -382,8 +397,8 @@ class _LineParser:
         tok = self.peek()
         if tok.is_word("marker", "strip"):
             return self.anchor(self.take(), edge)
-        value, first, text = self.number(
-            f"'{clause.text}'", " (seconds, or marker(\"name\") / strip(\"name\"))")
+        value, first, text = self.seconds(
+            f"'{clause.text}'", " (seconds, or marker(\"name\") / strip(\"name\"))", "a time")
         if value < 0:
             raise self.fail(first, f"expected a time >= 0 s after '{clause.text}', "
                                    f"found '{text}'")
@@ -399,8 +414,8 @@ class _LineParser:
             raise self.fail(tok, f"expected a number or strip(\"name\") after {after}, found "
                                  f"'marker': a marker is an instant, not a span; use "
                                  f"'at marker(...)' or 'until marker(...)'")
-        value, first, text = self.number(after, " (seconds, or strip(\"name\") for a "
-                                                "strip's span)")
+        value, first, text = self.seconds(after, " (seconds, or strip(\"name\") for a "
+                                                 "strip's span)", "a duration")
         if value <= 0:
             raise self.fail(first, f"expected a duration > 0 s after {after}, found '{text}'")
         return value
