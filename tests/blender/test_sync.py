@@ -427,14 +427,14 @@ def test_no_markers_or_strips_at_all_says_so(ws, scene):
 def test_strip_too_short_for_the_walk(ws, scene, tmp_path):
     add_sound(scene, tmp_path, "narration", 0.5, 48)
     _fails_unchanged(scene, 'walk from(0,0,0) to(6,0,0) during strip("narration")\n',
-                     "line 1")
+                     "line 1, col 28", "walk of 6.00 m needs between", "got 0.5 s")
 
 
 def test_beats_too_fast_name_the_beat(ws, scene):
     for i, f in enumerate((13, 16, 19, 22)):
         scene.timeline_markers.new(f"beat{i + 1}", frame=f)
     _fails_unchanged(scene, 'walk from(0,0,0) to(4,0,0) during 3 steps on markers("beat*")\n',
-                     "line 1", "beat", "too soon")
+                     "line 1, col 37", "beat 2 at 0.625 s comes too soon")
 
 
 def test_beats_matching_no_marker(ws, scene):
@@ -459,7 +459,8 @@ def test_failed_resync_after_the_strip_shrank_leaves_the_scene(mods, scene, tmp_
     strip.frame_final_duration = 6          # a quarter of a second for 4 m
     assert [m.ref.name for m in mods["sync"].moved_anchors(obj, scene)] == ["narration"]
     counts = datablock_counts(bpy)
-    with pytest.raises(RuntimeError, match="line 1"):
+    with pytest.raises(RuntimeError, match=r"line 1, col 28: walk of 4.00 m needs between "
+                                           r".* got 0.25 s"):
         bpy.ops.walkscript.resync()
     assert datablock_counts(bpy) == counts
     assert armature(mods, scene).session_uid == uid
