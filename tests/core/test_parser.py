@@ -406,3 +406,13 @@ def test_non_ascii_lookalike_is_not_a_keyword():
     with pytest.raises(ScriptError) as info:
         parse("wal\u212a to(1,0,0)")          # KELVIN SIGN, lower() == 'k'
     assert (info.value.line, info.value.col) == (1, 1)
+
+
+def test_examples_parse_and_round_trip():
+    from pathlib import Path
+    examples = sorted((Path(__file__).resolve().parents[2] / "examples").glob("*.walk"))
+    assert examples, "examples/*.walk missing"
+    for path in examples:
+        script = parse(path.read_text(encoding="utf-8"))
+        assert script.commands, path
+        assert parse(format_script(script)) == script, path
