@@ -126,8 +126,10 @@ def run(args) -> int:
         print(f"walkscript: wrote {args.out_blend}")
     if args.preview:
         from walkscript_addon.blender.preview import render_contact_sheet
-        render_contact_sheet(bpy.context, result, args.preview)
-        print(f"walkscript: wrote {args.preview}")
+        sheet = render_contact_sheet(bpy.context, result, args.preview)
+        print(f"walkscript: wrote {args.preview} ({sheet.size[0]}x{sheet.size[1]}: "
+              f"frames {', '.join(map(str, sheet.frames))} in {sheet.rows} rows of "
+              f"{sheet.columns}, tiles {sheet.tile_size[0]}x{sheet.tile_size[1]})")
     exports = [(fmt, getattr(args, fmt)) for fmt in ("wrl", "x3d", "glb", "bvh")
                if getattr(args, fmt)]
     if exports:

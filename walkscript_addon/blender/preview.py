@@ -13,13 +13,14 @@ import math
 import os
 import shutil
 import tempfile
+from dataclasses import dataclass
 from typing import Sequence
 
 import bpy
 import numpy as np
 from mathutils import Euler, Matrix, Vector
 
-from .space import scene_fps, seconds_to_frame
+from .space import scene_fps, to_blender
 
 
 def sheet_frames(result, count: int = 6) -> list:
@@ -30,12 +31,13 @@ def sheet_frames(result, count: int = 6) -> list:
 
 def _bounds(result, height: float) -> np.ndarray:
     """Corners (8, 3) of a box around the walk in Blender coordinates."""
-    pts = np.array([tuple(o.matrix_world.translation) for o in result.footprints])
+    plan = result.generated.plan
+    pts = to_blender(np.array([fp.position for fp in plan.footprints], dtype=float))
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     pad = 0.35 * height
     lo = lo - [pad, pad, 0.0]
     hi = hi + [pad, pad, 0.0]
-    hi[2] = 1.05 * height
+    hi[2] = 1.12 * height
     return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
                      for z in (lo[2], hi[2])])
 
@@ -50,9 +52,22 @@ def _camera_matrix(corners: np.ndarray, elevation: float, azimuth: float):
     return m, dist
 
 
+@dataclass(frozen=True)
+class Sheet:
+    filepath: str
+    frames: tuple
+    columns: int
+    rows: int
+    tile_size: tuple      # (width, height) of one rendered frame
+    gap: int              # pixels between tiles and around them
+    size: tuple           # (width, height) of the whole sheet
+
+
 def render_contact_sheet(context, result, filepath: str, *, frames: Sequence[int] = None,
-                         columns: int = 3, tile_size=(480, 300), elevation: float = 28.0,
-                         azimuth: float = 12.0) -> str:
+                         columns: int = 2, tile_width: int = 720, elevation: float = 35.0,
+                         azimuth: float = 10.0) -> Sheet:
+    """Render ``frames`` (default: 6 spread over the walk) and tile them, first frame
+    top-left. Each tile's height follows the walk's framed aspect (within limits)."""
     scene = context.scene
     frames = list(frames) if frames else sheet_frames(result)
     height = result.generated.plan.figure.height
@@ -78,19 +93,23 @@ def render_contact_sheet(context, result, filepath: str, *, frames: Sequence[int
     ground = bpy.data.objects.new("walkscript.preview.ground", ground_mesh)
     ground_mat = bpy.data.materials.new("walkscript.preview.ground")
     images = []
+    had_render_result = "Render Result" in bpy.data.images
     try:
         scene.collection.objects.link(cam)
         cam.matrix_world = cam_mat
         cam_data.type = 'ORTHO'
         cam_data.clip_end = 4 * dist
-        aspect = tile_size[0] / tile_size[1]
         inv = np.array(cam_mat.inverted())
         local = corners @ inv[:3, :3].T + inv[:3, 3]
         span_x, span_y = np.ptp(local[:, 0]), np.ptp(local[:, 1])
+        tile_h = int(round(min(max(tile_width * span_y / span_x, 0.3 * tile_width),
+                               0.75 * tile_width) / 2.0)) * 2
+        tile_size = (int(tile_width), tile_h)
+        aspect = tile_size[0] / tile_size[1]
         cam_data.ortho_scale = 1.08 * max(span_x, span_y * aspect)
         # ground: a plane a little larger than the walk, 1 mm below the soles' plane
         lo, hi = corners.min(axis=0), corners.max(axis=0)
-        g = 1.5 * height
+        g = 2.0 * float(np.ptp(corners, axis=0).max()) + 10.0 * height
         ground_mesh.from_pydata([(lo[0] - g, lo[1] - g, -0.001), (hi[0] + g, lo[1] - g, -0.001),
                                  (hi[0] + g, hi[1] + g, -0.001), (lo[0] - g, hi[1] + g, -0.001)],
                                 [], [(0, 1, 2, 3)])
@@ -145,10 +164,13 @@ def render_contact_sheet(context, result, filepath: str, *, frames: Sequence[int
         out.file_format = 'PNG'
         os.makedirs(os.path.dirname(os.path.abspath(filepath)) or ".", exist_ok=True)
         out.save()
-        return os.path.abspath(filepath)
+        return Sheet(os.path.abspath(filepath), tuple(frames), columns, rows, tile_size, gap,
+                     (W, H))
     finally:
         for img in images:
             bpy.data.images.remove(img)
+        if not had_render_result and "Render Result" in bpy.data.images:
+            bpy.data.images.remove(bpy.data.images["Render Result"])
         bpy.data.objects.remove(cam)
         bpy.data.cameras.remove(cam_data)
         bpy.data.objects.remove(ground)
