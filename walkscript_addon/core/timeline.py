@@ -95,7 +95,9 @@ def _fmt_num(x: float) -> str:
 
 
 def fmt_time(t: float) -> str:
-    return f"{t:.3f}".rstrip("0").rstrip(".") if abs(t - round(t, 3)) < 1e-12 else repr(t)
+    """Seconds for messages: '10', '2.5', '2.486897' (at most 6 decimals)."""
+    text = f"{float(t):.6f}".rstrip("0").rstrip(".")
+    return "0" if text in ("-0", "") else text
 
 
 def _ground_unit(v: Vec3) -> Vec3:
