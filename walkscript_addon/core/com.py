@@ -119,6 +119,7 @@ class ComTrajectory:
     acceleration: Optional[np.ndarray] = None   # (n, 3) x'' at the nodes (y = 0)
     rest_spans: Tuple[Tuple[float, float], ...] = ()   # (t0, t1) where the CoM stands still
     segments: Tuple[Tuple[float, float], ...] = ()     # (t0, t1) of each least-squares solve
+    zmp_pins: int = 0          # nodes whose ZMP had to be pinned inside the support polygon
 
     # -- sampling -----------------------------------------------------------------------
     def _locate(self, times) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -216,16 +217,29 @@ def foot_point(fp: Footprint, figure: Figure, along: float) -> np.ndarray:
 
 
 def foot_rectangle(fp: Footprint, figure: Figure) -> np.ndarray:
-    """The foot's sole on the ground as 4 corners (x, z), counter-clockwise seen from above
-    (+Y): heel at ANKLE_FROM_HEEL of the foot length behind the ankle."""
-    d, n = _foot_axes(fp)
-    c = _ground(fp.position)
+    """The foot's sole on the ground as 4 corners (x, z), counter-clockwise in the (x, z)
+    plane: heel at ANKLE_FROM_HEEL of the foot length behind the ankle."""
+    return _rectangles((fp,), figure)[0]
+
+
+def _rectangles(fps: Sequence[Footprint], figure: Figure) -> np.ndarray:
+    """Sole rectangles (k, 4, 2) of many footprints at once (see ``foot_rectangle``)."""
+    if not fps:
+        return np.zeros((0, 4, 2))
+    c = np.array([(f.position[0], f.position[2]) for f in fps], dtype=float)
+    d = np.array([(f.direction[0], f.direction[2]) for f in fps], dtype=float)
+    norm = np.hypot(d[:, 0], d[:, 1])
+    if not np.all(norm > 0.0):
+        bad = fps[int(np.argmin(norm))]
+        raise ValueError(f"footprint {bad.index} ({bad.foot}) has no ground direction: "
+                         f"{bad.direction!r}")
+    d = d / norm[:, None]
+    n = np.stack([-d[:, 1], d[:, 0]], axis=1)   # 90 deg counter-clockwise in (x, z)
     back = ANKLE_FROM_HEEL * figure.foot_length
     front = (1.0 - ANKLE_FROM_HEEL) * figure.foot_length
     half = 0.5 * figure.foot_width
-    corners = np.array([c - back * d - half * n, c + front * d - half * n,
-                        c + front * d + half * n, c - back * d + half * n])
-    return _counter_clockwise(corners)
+    return np.stack([c - back * d - half * n, c + front * d - half * n,
+                     c + front * d + half * n, c - back * d + half * n], axis=1)
 
 
 def _counter_clockwise(poly: np.ndarray) -> np.ndarray:
@@ -300,6 +314,7 @@ def support_polygons(plan: FootprintPlan, times) -> List[Tuple[np.ndarray, Optio
     figure = plan.figure
     lf, li = _contact_index(plan, "left", t)
     rf, ri = _contact_index(plan, "right", t)
+    lrect, rrect = _rectangles(lf, figure), _rectangles(rf, figure)
     keys = li.astype(np.int64) * (len(rf) + 2) + (ri + 1)
     order = np.argsort(keys, kind="stable")
     uniq, starts = np.unique(keys[order], return_index=True)
@@ -308,15 +323,52 @@ def support_polygons(plan: FootprintPlan, times) -> List[Tuple[np.ndarray, Optio
     for g in range(len(uniq)):
         members = order[bounds[g]:bounds[g + 1]]
         a, b = li[members[0]], ri[members[0]]
-        rects = []
-        if a >= 0:
-            rects.append(foot_rectangle(lf[a], figure))
-        if b >= 0:
-            rects.append(foot_rectangle(rf[b], figure))
-        poly = None if not rects else (rects[0] if len(rects) == 1
-                                       else _convex_hull(np.vstack(rects)))
+        if a >= 0 and b >= 0:
+            poly = _convex_hull(np.vstack([lrect[a], rrect[b]]))
+        elif a >= 0:
+            poly = lrect[a]
+        elif b >= 0:
+            poly = rrect[b]
+        else:
+            poly = None
         groups.append((members, poly))
     return groups
+
+
+class _Polygons:
+    """One convex support polygon per node (padded to 8 vertices), for repeated
+    nearest-point queries."""
+
+    def __init__(self, plan: FootprintPlan, times: np.ndarray, origin: np.ndarray):
+        n = len(times)
+        poly = np.zeros((n, 8, 2))
+        has = np.zeros(n, dtype=bool)
+        for mem, pg in support_polygons(plan, times):
+            if pg is not None:
+                pg = pg - origin
+                poly[mem] = np.vstack([pg, np.repeat(pg[-1:], 8 - len(pg), axis=0)])
+                has[mem] = True
+        self.index = np.flatnonzero(has)
+        self.a = poly[has]
+        self.e = np.roll(self.a, -1, axis=1) - self.a
+        self.el2 = np.maximum(np.sum(self.e * self.e, axis=2), 1e-30)
+
+    def closest(self, p: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """For node points p (n, 2): indices of the nodes outside their polygon, the
+        nearest polygon points there and the distances."""
+        pts = p[self.index]
+        rel = pts[:, None, :] - self.a
+        cross = self.e[..., 0] * rel[..., 1] - self.e[..., 1] * rel[..., 0]
+        out = np.flatnonzero(np.any(cross < -1e-12, axis=1))
+        if not len(out):
+            return out, np.zeros((0, 2)), np.zeros(0)
+        a, e, el2, rel, pts = self.a[out], self.e[out], self.el2[out], rel[out], pts[out]
+        u = np.clip(np.sum(rel * e, axis=2) / el2, 0.0, 1.0)
+        closest = a + u[..., None] * e
+        d2 = np.sum((pts[:, None, :] - closest) ** 2, axis=2)
+        j = np.argmin(d2, axis=1)
+        rows = np.arange(len(out))
+        return self.index[out], closest[rows, j], np.sqrt(d2[rows, j])
 
 
 def _ground_points(points, n: int) -> np.ndarray:
@@ -426,7 +478,7 @@ def zmp_reference_keypoints(plan: FootprintPlan
 
     def add(t, p):
         if kt and abs(t - kt[-1]) <= _TIME_EPS:
-            if np.allclose(p, kp[-1], atol=1e-12):
+            if abs(p[0] - kp[-1][0]) <= 1e-12 and abs(p[1] - kp[-1][1]) <= 1e-12:
                 return
             t = kt[-1] + 1e-7          # a jump in the reference: keep it ordered
         kt.append(float(t))
@@ -678,7 +730,7 @@ def _fast_length(n: int) -> int:
 def _solve_segment(plan: FootprintPlan, t0: float, t1: float, kt: np.ndarray, kp: np.ndarray,
                    m0: np.ndarray, m1: np.ndarray, kz: float, dt_nominal: float):
     """CoM nodes of one segment between rest states: times, x, v, a (each (N+1, 2)), the
-    reference ZMP at the nodes (as corrected) and the number of corrections made."""
+    reference ZMP at the nodes and the number of ZMP nodes pinned inside the polygon."""
     N = max(6, int(round((t1 - t0) / dt_nominal)))
     dt = (t1 - t0) / N
     times = t0 + dt * np.arange(N + 1)
@@ -687,13 +739,7 @@ def _solve_segment(plan: FootprintPlan, t0: float, t1: float, kt: np.ndarray, kp
     r0 = _interp(kt, kp, times) - origin
     pin0, pin1 = m0 - origin, m1 - origin
     solver = _ToeplitzBandSolver(_stencil(dt, kz, JERK_WEIGHT), N - 3)
-    poly = np.zeros((N + 1, 8, 2))        # each node's support polygon, padded to 8 vertices
-    has = np.zeros(N + 1, dtype=bool)
-    for mem, pg in support_polygons(plan, times):
-        if pg is not None:
-            pg = pg - origin
-            poly[mem] = np.vstack([pg, np.repeat(pg[-1:], 8 - len(pg), axis=0)])
-            has[mem] = True
+    polygons = _Polygons(plan, times, origin)
     zmp_op, _ = _operator_rows(dt, N + 1, kz)
     m = N - 3                               # free coefficients c[3..N-1]
     y_free = solver.solve(_normal_rhs(r0, dt, kz, pin0, pin1))
@@ -722,7 +768,7 @@ def _solve_segment(plan: FootprintPlan, t0: float, t1: float, kt: np.ndarray, kp
     while True:
         c, x, a = nodes(y)
         p = x - kz * a
-        near, dist = _closest_in(poly[has], p[has])
+        where, near, dist = polygons.closest(p)
         worst = float(dist.max()) if len(dist) else 0.0
         score = float(dist.sum())
         if best is None or score < best[0]:
@@ -733,7 +779,7 @@ def _solve_segment(plan: FootprintPlan, t0: float, t1: float, kt: np.ndarray, kp
             break
         out = dist > CORRECTION_TOLERANCE
         new = {}
-        for k, q, d in zip(np.flatnonzero(has)[out], near[out], dist[out]):
+        for k, q, d in zip(where[out], near[out], dist[out]):
             if 1 <= k <= N - 1:             # nodes 0 and N are the pinned rest states
                 new[int(k)] = q + (q - p[k]) * (CORRECTION_MARGIN / d)
         pins.add(new)
@@ -745,7 +791,7 @@ def _solve_segment(plan: FootprintPlan, t0: float, t1: float, kt: np.ndarray, kp
     x = x + origin
     x[0], x[-1] = m0, m1
     v[0] = v[-1] = a[0] = a[-1] = 0.0
-    return times, x, v, a, r0 + origin, rounds
+    return times, x, v, a, r0 + origin, len(pins.targets)
 
 
 class _ZmpPins:
@@ -762,7 +808,7 @@ class _ZmpPins:
         self.solver, self.zmp_op, self.full, self.N = solver, zmp_op, full, N
         self.targets: dict = {}
         self.U: dict = {}
-        self.Z: dict = {}
+        self.blocks: list = []      # (window start, T^-1 U columns on the window, node ids)
 
     def _u(self, k: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Free-coefficient indices, their weights and the known part of node k's ZMP."""
@@ -773,7 +819,7 @@ class _ZmpPins:
 
     def add(self, pins: dict) -> None:
         self.targets.update(pins)
-        new = sorted(k for k in pins if k not in self.Z)
+        new = sorted(k for k in pins if k not in self.U)
         if not new:
             return
         solver, m = self.solver, self.solver.m
@@ -792,18 +838,18 @@ class _ZmpPins:
                 lo, hi, local = 0, m, solver
             else:
                 local = solver.window(hi - lo)
-            rhs = np.zeros((hi - lo, stop - start))
-            for j, k in enumerate(new[start:stop]):
+            keys = new[start:stop]
+            rhs = np.zeros((hi - lo, len(keys)))
+            for j, k in enumerate(keys):
                 idx, w, _ = self._u(k)
                 rhs[idx - lo, j] = w
                 self.U[k] = (idx, w)
-            sol = local.solve(rhs)
-            for j, k in enumerate(new[start:stop]):
-                self.Z[k] = (lo, sol[:, j].copy())
+            self.blocks.append((lo, local.solve(rhs), keys))
             start = stop
 
     def apply(self, y_free: np.ndarray) -> np.ndarray:
         ks = sorted(self.targets)
+        pos = {k: i for i, k in enumerate(ks)}
         n_s = len(ks)
         idx = np.zeros((n_s, 3), dtype=np.int64)       # node k's free indices, padded
         w = np.zeros((n_s, 3))
@@ -814,16 +860,15 @@ class _ZmpPins:
         Uy = np.einsum("ij,ijd->id", w, y_free[idx])
         q = np.array([self.targets[k] - self._u(k)[2] for k in ks])
         S = np.zeros((n_s, n_s))
-        for jj, kj in enumerate(ks):            # S = U^T Z, column by column
-            lo, z = self.Z[kj]
+        for lo, Z, keys in self.blocks:        # S = U^T Z, one block of columns at a time
             loc = idx - lo
-            ok = (loc >= 0) & (loc < len(z))
-            S[:, jj] = np.sum(np.where(ok, w * z[np.clip(loc, 0, len(z) - 1)], 0.0), axis=1)
+            ok = (loc >= 0) & (loc < len(Z))
+            rows = Z[np.clip(loc, 0, len(Z) - 1)]              # (n_s, 3, block)
+            S[:, [pos[k] for k in keys]] = np.einsum("ij,ijb->ib", w * ok, rows)
         lam = np.linalg.solve(S, Uy - q)
         y = y_free.copy()
-        for jj, kj in enumerate(ks):
-            lo, z = self.Z[kj]
-            y[lo:lo + len(z)] -= np.outer(z, lam[jj])
+        for lo, Z, keys in self.blocks:
+            y[lo:lo + len(Z)] -= Z @ lam[[pos[k] for k in keys]]
         return y
 
 
@@ -858,6 +903,7 @@ def com_trajectory(plan: FootprintPlan, dt: float = 0.01) -> ComTrajectory:
 
     parts_t, parts_x, parts_v, parts_a, parts_r = [], [], [], [], []
     segments = []
+    pinned = 0
 
     def rest(t0, t1, mid):
         n = max(2, int(round((t1 - t0) / dt)) + 1)
@@ -873,7 +919,7 @@ def com_trajectory(plan: FootprintPlan, dt: float = 0.01) -> ComTrajectory:
             rest(r0, r1, mid)
         if k + 1 < len(merged):
             s0, s1 = r1, merged[k + 1][0]
-            times, x, v, a, r, _ = _solve_segment(plan, s0, s1, kt, kp, mid, merged[k + 1][2],
+            times, x, v, a, r, n_pins = _solve_segment(plan, s0, s1, kt, kp, mid, merged[k + 1][2],
                                                   kz, dt)
             parts_t.append(times)
             parts_x.append(x)
@@ -881,6 +927,7 @@ def com_trajectory(plan: FootprintPlan, dt: float = 0.01) -> ComTrajectory:
             parts_a.append(a)
             parts_r.append(r)
             segments.append((s0, s1))
+            pinned += n_pins
     t = np.concatenate(parts_t)
     x = np.concatenate(parts_x)
     v = np.concatenate(parts_v)
@@ -902,4 +949,4 @@ def com_trajectory(plan: FootprintPlan, dt: float = 0.01) -> ComTrajectory:
         times=t, position=lift(x, z_c), velocity=lift(v, 0.0), zmp_reference=lift(r, 0.0),
         zmp=lift(p, 0.0), z_c=z_c, acceleration=lift(a, 0.0),
         rest_spans=tuple((float(s[0]), float(s[1])) for s in merged),
-        segments=tuple(segments))
+        segments=tuple(segments), zmp_pins=pinned)
