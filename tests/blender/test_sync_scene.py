@@ -20,7 +20,9 @@ from sync_support import write_wav
 
 @pytest.fixture
 def scene():
-    bpy.ops.wm.read_factory_settings(use_empty=True)
+    # the factory startup file as an empty scene; unlike read_factory_settings this keeps
+    # the preferences, so an extension installed by another test file stays enabled
+    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
     sc = bpy.context.scene
     sc.frame_start = 1
     sc.render.fps = 24
