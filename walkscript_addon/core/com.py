@@ -14,11 +14,15 @@ foot in single support, the convex hull of both feet in double support.
 1. A *reference ZMP* r(t) is laid from the footprints (``zmp_reference_keypoints``):
    - single support: on the stance foot's centre line, rolling from just ahead of the
      ankle (``ZMP_ROLL_START`` x foot length) toward the ball (``ZMP_ROLL_END``), as the
-     centre of pressure of a real foot does;
+     centre of pressure of a real foot does; the first stance after standing starts
+     further back, at the heel (``ZMP_ROLL_START_FROM_REST``);
    - double support: moving in a straight line from where it was on the old stance foot
      to where the next single support begins on the new one;
    - at rest (the start and end of the script, every command boundary where both feet
-     are down, every wait): the midpoint of the two footprints (the ankle points).
+     are down, every wait): the midpoint of the two footprints (the ankle points);
+   - gait initiation (rest -> first lift): from the midpoint first back and toward the
+     foot about to swing (``APA_BACK``, ``APA_TOWARD_SWING``), the anticipatory postural
+     adjustment that sets the CoM moving forward and onto the stance foot.
 2. The script is split at its rest states into *segments* (each walk or standalone turn,
    typically). In a rest span the CoM stands still over the feet's midpoint. In each
    segment [t0, t1] the CoM is the solution of an equality-constrained least-squares
@@ -39,6 +43,14 @@ foot in single support, the convex hull of both feet in double support.
    segment, the start already "previews" the first step (the ZMP first swings toward the
    foot that is about to lift, as in human gait initiation) and the end brakes in time.
    The CoM's speed profile is the plan's (rise, hold, fall) because the footprints are.
+   Support polygon: where the solution's ZMP still leaves the support polygon (the
+   reference asks more than the feet can give, e.g. when a walk starts briskly from
+   rest), the ZMP at those nodes is pinned to a point ``CORRECTION_MARGIN`` inside the
+   polygon as further equality constraints and the problem is solved again (an active
+   set, usually 2-4 rounds near starts and stops); the pendulum then takes the needed
+   push from where the polygon has room. A plan that no pendulum can walk (a long first
+   stride right after a short weight shift) keeps the best solution found; its ZMP then
+   leaves the feet where the plan is infeasible (``support_distance`` shows where).
 3. x(t) is a uniform cubic B-spline on the segment's grid (spacing dt, adjusted so an
    integer number of steps ends exactly at t1), i.e. a C2 piecewise cubic with
    piecewise-constant jerk. Position, velocity, acceleration and the ZMP at the grid
@@ -51,7 +63,9 @@ foot in single support, the convex hull of both feet in double support.
    homogeneous solutions lambda^k of the stencil's characteristic polynomial (three
    decaying from each end), whose weights follow from the six truncated boundary rows;
    one step of iterative refinement brings the residual to rounding level. Short
-   segments use a dense solve. A 600 s walk (60,000 samples) takes a few milliseconds.
+   segments use a dense solve. The pinned ZMP nodes enter through a Schur complement
+   whose columns T^-1 u_k decay away from node k and are solved on local windows. A
+   600 s walk (60,000 samples) takes tens of milliseconds.
 4. ``ComTrajectory.sample`` interpolates with cubic Hermite polynomials from the node
    positions and velocities. Since the solution is itself a cubic on every grid interval
    this reproduces it exactly, at any frame rate. Before the start and after the end the
@@ -240,12 +254,6 @@ def _rectangles(fps: Sequence[Footprint], figure: Figure) -> np.ndarray:
     half = 0.5 * figure.foot_width
     return np.stack([c - back * d - half * n, c + front * d - half * n,
                      c + front * d + half * n, c - back * d + half * n], axis=1)
-
-
-def _counter_clockwise(poly: np.ndarray) -> np.ndarray:
-    x, y = poly[:, 0], poly[:, 1]
-    area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
-    return poly if area > 0 else poly[::-1].copy()
 
 
 def _convex_hull(points: np.ndarray) -> np.ndarray:
