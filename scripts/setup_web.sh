@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# The Node side of the export tests (web/): Debian's Chromium for X_ITE, and the npm
+# packages from web/package-lock.json. Idempotent; fast when everything is there.
+#   x_ite, three, gltf-validator, playwright-core   (npm registry)
+#   /usr/bin/chromium                               (Debian package `chromium`)
+# playwright-core never downloads a browser (we point it at /usr/bin/chromium);
+# `--ignore-scripts` keeps any package's install script from fetching binaries.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if [ ! -x /usr/bin/chromium ]; then
+  echo "setup_web: installing Debian chromium" >&2
+  if [ "$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi
+  $SUDO apt-get update -q
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q chromium
+fi
+command -v node >/dev/null || { echo "setup_web: node is missing (need Node.js >= 18)" >&2; exit 1; }
+stamp=web/node_modules/.walkscript-lock.sha
+want=$(sha256sum web/package-lock.json | cut -d' ' -f1)
+if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
+  echo "setup_web: npm ci in web/" >&2
+  (cd web && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --ignore-scripts --no-audit --no-fund --loglevel=error)
+  echo "$want" > "$stamp"
+fi
