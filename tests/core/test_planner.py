@@ -158,7 +158,7 @@ def test_seed_contact_windows_and_boulic_split(seed):
 # -- distances and durations ---------------------------------------------------------------
 
 @pytest.mark.parametrize("text", [
-    "walk from(0,0,0) to(0.3,0,0) during 1.2",
+    "walk from(0,0,0) to(0.3,0,0) during 1.5",
     "walk from(0,0,0) to(0,0,1.5) during 2.5 leftfirst",
     "walk from(2,0,3) to(-1,0,-1) during 6.0\nturn.to(1,0,1)",
     "walk from(0,0,0) to(500,0,0) during 600",
@@ -173,7 +173,7 @@ def test_walks_short_and_long_arrive_exactly(text):
 
 
 def test_a_0_3_m_walk_is_one_step_and_a_close():
-    plan = plan_of("walk from(0,0,0) to(0.3,0,0) during 1.2")
+    plan = plan_of("walk from(0,0,0) to(0.3,0,0) during 1.5")
     placed = [f for f in plan.footprints if f.command == 0]
     assert [f.foot for f in placed] == ["right", "left"]
     assert placed[0].position[0] == pytest.approx(0.3, abs=1e-12)

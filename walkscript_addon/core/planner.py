@@ -59,7 +59,12 @@ side, so the first step's length is the first foot's travel).
    has that step time.
 7. Feasibility (no clamping): the steady (peak) step must satisfy the Froude limit
    v^2/(g p) <= 0.5 (walk-to-run transition) and RV >= 0.25 (VR_MIN, below which Boulic's
-   model has no data and walking turns into shuffling). Otherwise a ScriptError at the
+   model has no data and walking turns into shuffling), and the time unit K (a steady
+   step's time) must lie in the steady step-time range 0.672/sqrt(RV) for RV in
+   [VR_MIN, RV at Froude 0.5] (0.44 s to 1.34 s at 1.70 m): this is what limits very short
+   walks, whose few steps cannot lengthen to match a high cadence. A walk of at most 4
+   steps has no steady phase; it is "too slow" only by the cadence limit (a slow step of
+   30 cm is still walking). Otherwise a ScriptError at the
    walk's 'during'/'until' names the feasible duration range for that distance, found by
    bisection on this same model (the peak speed falls monotonically with T).
 
@@ -224,44 +229,93 @@ class WalkLayout:
     peak_speed: float      # true speed of the longest walking step
 
 
-def walk_layout(L: float, T: float, d0: float, d1: float, p: float) -> WalkLayout:
-    n_a, n_b = _turn_counts(d0, d1)
-    arrival_turns = True
-    extra = (n_a + n_b) * TURN_WEIGHT + CLOSE_WEIGHT
-    n = _choose_step_count(L, T, extra, p)
+def _layout_for(L, T, n, n_a, n_b, extra) -> WalkLayout:
     sr, sw, rmax = _ramp_sums(n)
     l = L / sr
     K = T / (sw + extra)
-    return WalkLayout(n, n_a, n_b, arrival_turns, l, K, rmax * rmax * l / K)
+    return WalkLayout(n, n_a, n_b, True, l, K, rmax * rmax * l / K)
+
+
+def _step_count_table(L: float, extra: float, p: float):
+    """For every candidate n: (n, T_fast(n), T_slow(n), sum r, sum omega), the durations
+    between which n walking steps are walkable (both limits are monotone in T for a
+    fixed n: speed ~ 1/T, step time ~ T)."""
+    n_max = int(math.ceil(L / (VR_MIN * p * step_time_range(p)[0]))) + 8
+    n = np.arange(1, n_max + 1)
+    a, b = RAMP
+    sr = np.where(n >= 4, 2 * a + 2 * b + (n - 4), np.choose(np.minimum(n, 4) - 1,
+                                                           [a, 2 * a, 2 * a + b, 0.0]))
+    sw = np.where(n >= 4, 2 / a + 2 / b + (n - 4), np.choose(np.minimum(n, 4) - 1,
+                                                           [1 / a, 2 / a, 2 / a + 1 / b, 0.0]))
+    sw = sw + extra
+    rmax = np.where(n > 4, 1.0, np.where(n >= 3, b, a))
+    l = L / sr
+    t_fast_step, t_slow_step = step_time_range(p)
+    speed_time = rmax ** 2 * l * sw            # v_peak * T
+    t_fast = np.maximum(speed_time / (vr_max(p) * p), t_fast_step * sw)
+    t_slow = t_slow_step * sw
+    t_slow = np.where(n > 4, np.minimum(t_slow, speed_time / (VR_MIN * p)), t_slow)
+    return n, t_fast, t_slow, sr, sw
+
+
+def walk_layout(L: float, T: float, d0: float, d1: float, p: float) -> WalkLayout:
+    """The step layout of a walk: the seed-consistent step count (step 3), or, if that
+    count cannot be walked in T, the best-matching count that can (if any)."""
+    n_a, n_b = _turn_counts(d0, d1)
+    extra = (n_a + n_b) * TURN_WEIGHT + CLOSE_WEIGHT
+    lay = _layout_for(L, T, _choose_step_count(L, T, extra, p), n_a, n_b, extra)
+    if walk_problem(lay, p) is None:
+        return lay
+    n, t_fast, t_slow, sr, sw = _step_count_table(L, extra, p)
+    ok = (t_fast <= T * (1 + 1e-12)) & (T <= t_slow * (1 + 1e-12))
+    if not ok.any():
+        return lay
+    err = np.abs(np.log(L * T / (sr * sw) / (STEP_COEF ** 2 * p)))
+    best = int(n[ok][np.argmin(err[ok])])
+    return _layout_for(L, T, best, n_a, n_b, extra)
+
+
+def walk_problem(lay: WalkLayout, p: float) -> Optional[Tuple[str, str]]:
+    """None if the layout is walkable, else ('fast' | 'slow', why)."""
+    v = lay.peak_speed
+    t_fast, t_slow = step_time_range(p)
+    if v > vr_max(p) * p * (1 + 1e-12):
+        return "fast", (f"its steady speed would be {v:.2f} m/s, Froude number "
+                        f"{v * v / (GRAVITY * p):.2f} above {FROUDE_MAX} (that is running)")
+    if lay.K < t_fast * (1 - 1e-12):
+        return "fast", (f"its steps would take {lay.K:.3f} s each, quicker than walking allows "
+                        f"(a steady step takes at least {t_fast:.3f} s)")
+    if lay.n > 4 and v < VR_MIN * p * (1 - 1e-12):
+        return "slow", (f"its steady speed would be {v:.3f} m/s, relative speed {v / p:.3f} "
+                        f"below the slowest walk ({VR_MIN} hip heights per second)")
+    if lay.K > t_slow * (1 + 1e-12):
+        return "slow", (f"its steps would take {lay.K:.3f} s each, slower than walking allows "
+                        f"(a steady step takes at most {t_slow:.3f} s)")
+    return None
 
 
 def feasible_duration_range(distance: float, figure: Figure = Figure(), start_turn: float = 0.0,
                             end_turn: float = 0.0) -> Tuple[float, float]:
     """(shortest, longest) time in seconds in which this model can walk ``distance`` metres
-    (turn angles in radians), from the Froude and VR_MIN limits by bisection."""
+    (turn angles in radians): the union over step counts n of the durations in which n
+    steps keep the Froude, cadence and VR_MIN limits (walk_layout picks a walkable count
+    whenever one exists, so every duration in the range plans)."""
     p = figure.hip_height
-    v_hi, v_lo = vr_max(p) * p, VR_MIN * p
-
-    def peak(T):
-        return walk_layout(distance, T, start_turn, end_turn, p).peak_speed
-
-    def bisect(ok_at_hi: bool, v_limit: float) -> float:
-        lo, hi = math.log(1e-4), math.log(1e8)
-        for _ in range(200):
-            mid = 0.5 * (lo + hi)
-            fast = peak(math.exp(mid)) > v_limit
-            # find the T where peak crosses v_limit (peak decreasing in T)
-            if fast:
-                lo = mid
-            else:
-                hi = mid
-            if hi - lo < 1e-13:
-                break
-        return math.exp(hi) if ok_at_hi else math.exp(lo)
-
-    t_min = bisect(True, v_hi)     # smallest T with peak <= v_hi
-    t_max = bisect(False, v_lo)    # largest T with peak >= v_lo
-    return t_min, t_max
+    n_a, n_b = _turn_counts(start_turn, end_turn)
+    extra = (n_a + n_b) * TURN_WEIGHT + CLOSE_WEIGHT
+    _, t_fast, t_slow, _, _ = _step_count_table(distance, extra, p)
+    ok = t_fast <= t_slow
+    if not ok.any():
+        raise ValueError(f"no duration walks {distance} m with this model")
+    lo, hi = t_fast[ok], t_slow[ok]
+    order = np.argsort(lo)
+    lo, hi = lo[order], hi[order]
+    reach = np.maximum.accumulate(hi)
+    gaps = lo[1:] > reach[:-1] * (1 + 1e-12)
+    if gaps.any():    # the durations are not one interval: report the first piece
+        k = int(np.argmax(gaps))
+        return float(lo[0]), float(reach[k])
+    return float(lo[0]), float(reach[-1])
 
 
 # ---------------------------------------------------------------------------------------
@@ -347,16 +401,10 @@ def _walk_steps(tc: TimedCommand, figure: Figure) -> _Steps:
     if tc.beat_times is not None:
         return _beat_steps(tc, figure, L, d, th_d, th0, d0, d1, A, B)
     lay = walk_layout(L, T, d0, d1, p)
-    v_hi, v_lo = vr_max(p) * p, VR_MIN * p
-    if lay.peak_speed > v_hi * (1 + 1e-12) or lay.peak_speed < v_lo * (1 - 1e-12):
+    problem = walk_problem(lay, p)
+    if problem is not None:
         t_min, t_max = feasible_duration_range(L, figure, d0, d1)
-        v = lay.peak_speed
-        if v > v_hi:
-            why = (f"its steady speed would be {v:.2f} m/s, Froude number "
-                   f"{v * v / (GRAVITY * p):.2f} above {FROUDE_MAX} (that is running)")
-        else:
-            why = (f"its steady speed would be {v:.3f} m/s, relative speed {v / p:.3f} below "
-                   f"the slowest walk ({VR_MIN} hip heights per second)")
+        why = problem[1]
         turns = ""
         if abs(d0) > 1e-9 or abs(d1) > 1e-9:
             turns = " with its turns"

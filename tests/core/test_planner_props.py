@@ -1,0 +1,111 @@
+"""Property tests over random feasible walks: exact arrival in time and place, alternation,
+positive contact windows, no foot crossing the other's centre line, per-step turn within
+the limit (all in _plan_checks.plan_violations), and the speed profile's shape."""
+import math
+
+import numpy as np
+from hypothesis import given, settings, strategies as st
+
+from walkscript_addon.core.figure import Figure
+from walkscript_addon.core.planner import (feasible_duration_range, plan_footsteps,
+                                           step_time_range, TURN_LIMIT)
+from walkscript_addon.core.script import Script, Timing, Turn, Walk
+from walkscript_addon.core.timeline import resolve, wrap_angle
+
+from _plan_checks import final_pair, plan_violations
+
+angles = st.floats(-math.pi, math.pi, allow_nan=False)
+fractions = st.floats(0.01, 0.99, allow_nan=False)
+feet = st.sampled_from(["left", "right"])
+heights = st.sampled_from([1.2, 1.70, 1.95])
+
+
+def heading(v):
+    return math.atan2(v[0], v[2])
+
+
+def unit(a):
+    return (math.sin(a), 0.0, math.cos(a))
+
+
+def inside(lo, hi, u):
+    """A duration a fraction u of the way through [lo, hi] on a log scale."""
+    return math.exp(math.log(lo) + u * (math.log(hi) - math.log(lo)))
+
+
+def check_speed_shape(plan, command):
+    speeds = [f.speed for f in plan.footprints if f.command == command and f.speed > 0]
+    assert speeds, "a walk with no walking step"
+    k = int(np.argmax(speeds))
+    assert all(a <= b + 1e-12 for a, b in zip(speeds[:k], speeds[1:k + 1]))
+    assert all(a >= b - 1e-12 for a, b in zip(speeds[k:], speeds[k + 1:]))
+
+
+@settings(max_examples=60, deadline=None)
+@given(distance=st.floats(0.3, 80.0), direction=angles, x=st.floats(-20, 20),
+       z=st.floats(-20, 20), end_facing=st.one_of(st.none(), angles), u=fractions,
+       first=feet, height=heights)
+def test_random_feasible_walk(distance, direction, x, z, end_facing, u, first, height):
+    fig = Figure(height)
+    start = (x, 0.0, z)
+    to = (x + distance * math.sin(direction), 0.0, z + distance * math.cos(direction))
+    d = math.hypot(to[0] - x, to[2] - z)
+    th_d = math.atan2(to[0] - x, to[2] - z)
+    facing = None if end_facing is None else unit(end_facing)
+    d1 = 0.0 if facing is None else wrap_angle(heading(facing) - th_d)
+    lo, hi = feasible_duration_range(d, fig, 0.0, d1)
+    T = inside(lo, hi, u)
+    script = Script((Walk(to=to, start=start, timing=Timing(at=1.0, during=T), first_foot=first,
+                          end_facing=facing),))
+    plan = plan_footsteps(resolve(script, fig), fig)
+    assert plan_violations(plan) == []
+    tc = plan.timeline.commands[0]
+    assert abs(tc.end - (1.0 + T)) < 1e-9
+    r, l = final_pair(plan, 0)
+    assert r.t_lift == l.t_lift == tc.end
+    assert np.max(np.abs(np.add(r.position, l.position) / 2 - np.array(to))) < 1e-6
+    assert max(f.t_land for f in plan.footprints) < tc.end
+    assert [f.foot for f in plan.footprints if f.command == 0][0] == first
+    check_speed_shape(plan, 0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(first_dir=angles, second_dir=angles, d1=st.floats(0.5, 12), d2=st.floats(0.5, 12),
+       u1=fractions, u2=fractions, gap=st.floats(0.0, 2.0), f1=feet, f2=feet)
+def test_random_two_leg_walk_turning_between(first_dir, second_dir, d1, d2, u1, u2, gap,
+                                             f1, f2):
+    """The second walk starts facing the first one's direction: its first steps turn."""
+    fig = Figure()
+    a = (0.0, 0.0, 0.0)
+    b = (d1 * math.sin(first_dir), 0.0, d1 * math.cos(first_dir))
+    c = (b[0] + d2 * math.sin(second_dir), 0.0, b[2] + d2 * math.cos(second_dir))
+    l1 = math.dist(a, b)
+    l2 = math.dist(b, c)
+    lo1, hi1 = feasible_duration_range(l1, fig)
+    turn = wrap_angle(math.atan2(c[0] - b[0], c[2] - b[2]) - math.atan2(b[0], b[2]))
+    lo2, hi2 = feasible_duration_range(l2, fig, turn, 0.0)
+    T1, T2 = inside(lo1, hi1, u1), inside(lo2, hi2, u2)
+    script = Script((Walk(to=b, start=a, timing=Timing(during=T1), first_foot=f1),
+                     Walk(to=c, timing=Timing(at=T1 + gap, during=T2), first_foot=f2)))
+    plan = plan_footsteps(resolve(script, fig), fig)
+    assert plan_violations(plan) == []
+    assert plan.timeline.end == T1 + gap + T2
+    check_speed_shape(plan, 1)
+
+
+@settings(max_examples=40, deadline=None)
+@given(start=angles, target=angles, stretch=st.floats(1.0, 4.0), first=feet)
+def test_random_turn_on_the_spot(start, target, stretch, first):
+    fig = Figure()
+    if abs(wrap_angle(target - start)) < 1e-6:
+        target = start + 0.5
+    delta = abs(wrap_angle(target - start))
+    fast, _ = step_time_range(fig.hip_height)
+    T = stretch * (math.ceil(delta / TURN_LIMIT - 1e-9) + 1) * fast
+    script = Script((Walk(to=(2 * math.sin(start), 0.0, 2 * math.cos(start)),
+                          start=(0.0, 0.0, 0.0), timing=Timing(during=4.0)),
+                     Turn(facing=unit(target), timing=Timing(during=T), first_foot=first)))
+    plan = plan_footsteps(resolve(script, fig), fig)
+    assert plan_violations(plan) == []
+    placed = [f for f in plan.footprints if f.command == 1]
+    assert all(f.speed == 0.0 for f in placed)
