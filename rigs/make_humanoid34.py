@@ -126,7 +126,7 @@ def axes():
           "toes down (plantarflexion)")
         a(f"{s}_ankle_roll", f"{s}_talocrural", "y", "roll foot", -30, 30,
           "sole turns toward the figure's left (+X)")
-        a(f"{s}_toe_flex", f"{s}_metatarsophalangeal", "x", "bend toes", -30, 70,
+        a(f"{s}_toe_flex", f"{s}_metatarsophalangeal", "x", "bend toes", -35, 80,
           "toes up (extension, as at toe-off)")
     a("vl5_bend", "vl5", "x", "bend forward", -30, 80, "chest forward")
     a("vl5_lean", "vl5", "z", "lean sideways", -35, 35, "chest toward the figure's right (-X)")

@@ -1,0 +1,415 @@
+"""Gait models between the footprint plan and the joint angles: feet, phases, pelvis.
+
+Everything is a function of time, vectorised over the sample times (loops run over
+footprints or swings only, never over frames).
+
+Feet (``foot_tracks``)
+----------------------
+A foot is, at every instant, in one of four states (plan.py's contact times):
+
+- heel rocker  [t_strike, t_land]: the foot rolls down about its heel point, which stays
+  fixed on the ground; its pitch (toes up) falls from ``phi_s`` to 0 as phi_s (1-u)^2,
+  so it arrives flat with zero angular velocity;
+- flat         [t_land, t_lift]: ankle straight above the footprint point at ankle
+  height, sole on the ground, toes straight;
+- toe rocker   [t_lift, t_off]: the heel rises, the foot rolls about the ball (which
+  is the toe joint, on the sole line) as pitch = -phi_o u^2; the toes stay flat on the
+  ground (toe bend = -pitch), so ball and toe tip stay put;
+- swing        (t_off, next t_strike): a smooth flight to the next footprint of the same
+  foot. Ankle horizontal path, pitch and ankle height are quintic Hermite curves that
+  continue the toe rocker's velocity at toe-off and arrive with the heel rocker's
+  velocity at heel strike, where the heel point has zero velocity (the landing is
+  at rest relative to the ground). The ankle height adds two bumps with zero value and
+  slope at both ends: an early lift (peak at a third of the swing, the knee folding
+  after toe-off, scaled with the stride) and a clearance bump sized per swing so the
+  lowest point of the forefoot over the middle of the swing (u in [0.2, 0.8]) is
+  ``TOE_CLEARANCE`` (Winter's 1.3 cm). Heading turns with a quintic smoothstep. While
+  the foot points down the toes are kept from pointing below the horizontal (a smooth
+  max), so the toe tip never digs in.
+
+``phi_s`` and ``phi_o`` are ``HEEL_STRIKE_PITCH`` / ``TOE_OFF_PITCH`` scaled by the step's
+stride relative to a comfortable stride, and capped so the rocker's peak pitch rate stays
+below ``MAX_ROCKER_RATE``.
+
+Phases and speed
+----------------
+``gait_phase``: per foot a phase that grows by one per gait cycle: integer at each heel
+strike, +STANCE_PHASE at toe-off, linear in between (long standing footprints simply
+stretch the stance). ``relative_speed``: each step's true relative speed
+RV = footprint.speed / hip_height held over its swing, interpolated across double
+support, falling to 0 over waits, then smoothed; all Boulic amplitudes scale with it, so
+standing still is quiet by construction.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, Sequence, Tuple
+
+import numpy as np
+
+from .plan import Footprint, FootprintPlan
+from .rig import Rig, axis_rotation, heading_of
+
+HEEL_STRIKE_PITCH = np.radians(22.0)   # foot-ground angle at heel strike, comfortable walk
+TOE_OFF_PITCH = np.radians(65.0)       # foot-ground angle at toe-off
+TOE_OFF_TOE_PITCH = np.radians(25.0)   # toe segment's angle to the ground at toe-off
+SWING_EARLY = 0.35                     # warp of the swing's ground path toward early travel
+TOE_RELAX = 0.45                       # fraction of the swing over which the toes straighten
+TOE_ROLL_START = 0.7                   # fraction of the toe rocker after which the toes roll
+MAX_ROCKER_RATE = 7.0                  # rad/s, peak pitch rate of the rockers
+TOE_CLEARANCE = 0.013                  # m, minimum forefoot height in mid-swing (Winter)
+SWING_LIFT = 0.035                    # m, early-swing ankle lift at a comfortable stride (x H/1.70)
+TOE_SOFT = 0.08                        # rad, smoothing width of the toe's "not below horizontal"
+STANCE_PHASE = 0.62                    # gait phase at toe-off (GAIT.md)
+SWING_GRID = 41                        # samples per swing used to size the clearance bump
+SPEED_SMOOTH = 0.15                    # s, Gaussian sigma for the relative speed
+WAIT_GAP = 0.6                         # s, longer gaps between swings fall to speed 0
+COMFORT_RV = 1.34
+
+
+# ------------------------------------------------------------------------ small tools
+
+def quintic_hermite(u, p0, v0, p1, v1):
+    """Quintic with value/derivative (w.r.t. u) p0, v0 at u=0 and p1, v1 at u=1, zero
+    second derivative at both ends. Broadcasts: u (...,), p/v (...,) or (..., k)."""
+    u = np.asarray(u, dtype=float)
+    u2 = u * u
+    u3 = u2 * u
+    u4 = u3 * u
+    u5 = u4 * u
+    h0 = 1 - 10 * u3 + 15 * u4 - 6 * u5
+    h1 = u - 6 * u3 + 8 * u4 - 3 * u5
+    h3 = -4 * u3 + 7 * u4 - 3 * u5
+    h5 = 10 * u3 - 15 * u4 + 6 * u5
+    if np.ndim(p0) > np.ndim(u):
+        h0, h1, h3, h5 = (h[..., None] for h in (h0, h1, h3, h5))
+    return p0 * h0 + v0 * h1 + v1 * h3 + p1 * h5
+
+
+def smoothstep5(u):
+    u = np.clip(u, 0.0, 1.0)
+    return u * u * u * (10 - 15 * u + 6 * u * u)
+
+
+def gaussian_smooth(t: np.ndarray, y: np.ndarray, sigma: float) -> np.ndarray:
+    """Gaussian smoothing of samples y(t) on a uniform grid t (edges held)."""
+    y = np.asarray(y, dtype=float)
+    if len(t) < 2 or sigma <= 0:
+        return y.copy()
+    dt = float(t[1] - t[0])
+    r = int(np.ceil(3.0 * sigma / dt))
+    if r < 1:
+        return y.copy()
+    k = np.exp(-0.5 * (np.arange(-r, r + 1) * dt / sigma) ** 2)
+    k /= k.sum()
+    pad = np.concatenate([np.full(r, y[0]), y, np.full(r, y[-1])])
+    return np.convolve(pad, k, mode="valid")
+
+
+def max_filter(t: np.ndarray, y: np.ndarray, radius: float) -> np.ndarray:
+    """Running maximum over [t - radius, t + radius] (uniform grid)."""
+    y = np.asarray(y, dtype=float)
+    if len(t) < 2:
+        return y.copy()
+    r = int(np.ceil(radius / float(t[1] - t[0])))
+    if r < 1:
+        return y.copy()
+    pad = np.concatenate([np.full(r, y[0]), y, np.full(r, y[-1])])
+    win = np.lib.stride_tricks.sliding_window_view(pad, 2 * r + 1)
+    return win.max(axis=1)
+
+
+def wrap_angle(a):
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def foot_rotation(yaw, pitch):
+    """World rotation of the foot relative to its rest pose: heading yaw, pitch toes-up."""
+    return axis_rotation("y", yaw) @ axis_rotation("x", -np.asarray(pitch))
+
+
+# ------------------------------------------------------------------------ foot geometry
+
+@dataclass(frozen=True)
+class FootGeometry:
+    ankle_height: float
+    heel: np.ndarray        # (3,) offsets from the ankle in the foot's rest frame
+    ball: np.ndarray        # == the toe joint (on the sole line)
+    toe: np.ndarray
+    stride_ref: float       # comfortable stride (cycle length at COMFORT_RV)
+    lift: float
+
+    @staticmethod
+    def of(rig: Rig, side: str) -> "FootGeometry":
+        s = rig.sole_points[side]
+        hip_h = rig.rest_positions[rig.joint_index("l_hip"), 1]
+        ankle_h = rig.rest_positions[rig.joint_index("l_talocrural"), 1]
+        return FootGeometry(float(ankle_h), np.array(s["heel"]), np.array(s["ball"]),
+                            np.array(s["toe"]), 1.346 * np.sqrt(COMFORT_RV) * hip_h,
+                            SWING_LIFT * rig.height / 1.70)
+
+
+@dataclass(frozen=True, eq=False)
+class FootTrack:
+    """One foot over the sample times."""
+    ankle: np.ndarray       # (n, 3) ankle joint target
+    rotation: np.ndarray    # (n, 3, 3) foot rotation relative to its rest pose (world)
+    yaw: np.ndarray         # (n,) heading, unwrapped
+    pitch: np.ndarray       # (n,) toes-up pitch
+    toe: np.ndarray         # (n,) toe bend (toes up relative to the foot)
+    state: np.ndarray       # (n,) 0 flat, 1 heel rocker, 2 toe rocker, 3 swing
+    footprint: np.ndarray   # (n,) plan index of the footprint stood on (-1 in swing)
+
+
+FLAT, HEEL_ROCKER, TOE_ROCKER, SWING = 0, 1, 2, 3
+
+
+def _soft_relu(x):
+    return 0.5 * (x + np.sqrt(x * x + TOE_SOFT * TOE_SOFT))
+
+
+def _rocker_amplitudes(prints: Sequence[Footprint], geo: FootGeometry):
+    """Per footprint: heel-strike pitch phi_s and toe-off pitch phi_o (radians)."""
+    m = len(prints)
+    pos = np.array([f.position for f in prints], dtype=float)
+    stride = np.zeros(m + 1)
+    if m > 1:
+        stride[1:m] = np.linalg.norm(pos[1:] - pos[:-1], axis=1)   # stride[k]: into k
+    scale_in = np.clip(stride[:m] / geo.stride_ref, 0.0, 1.0)
+    scale_out = np.clip(stride[1:m + 1] / geo.stride_ref, 0.0, 1.0)
+    t_heel = np.array([f.t_land - f.t_strike for f in prints])
+    t_toe = np.array([f.t_off - f.t_lift for f in prints])
+    phi_s = np.minimum(HEEL_STRIKE_PITCH * scale_in, 0.5 * MAX_ROCKER_RATE * t_heel)
+    phi_o = np.minimum(TOE_OFF_PITCH * scale_out, 0.5 * MAX_ROCKER_RATE * t_toe)
+    return phi_s, phi_o, t_heel, t_toe, scale_out
+
+
+def _stance_pose(pos, yaw, pitch, pivot_off, geo: FootGeometry):
+    """Ankle position of a foot with given pitch whose sole point ``pivot_off`` stays at
+    its flat-foot place (pos: ground point under the ankle)."""
+    Ry = axis_rotation("y", yaw)
+    pivot = pos + np.einsum("...ij,...j->...i", Ry, pivot_off + np.array([0.0, geo.ankle_height, 0.0]))
+    R = foot_rotation(yaw, pitch)
+    return pivot - np.einsum("...ij,...j->...i", R, np.broadcast_to(pivot_off, np.shape(pos))), R
+
+
+def toe_rocker_pose(pos, yaw, u, phi_o, theta_o, geo: FootGeometry):
+    """The toe rocker at fraction u of [t_lift, t_off]: pitch -phi_o u^2 about the ball
+    (toes flat on the ground) until TOE_ROLL_START, then the toes themselves roll about
+    the toe tip (toe segment pitch -theta_o v^2, v the fraction of that last part), as a
+    real foot does just before toe-off. Returns ankle, R, pitch, toe bend."""
+    u = np.asarray(u, dtype=float)
+    pitch = -phi_o * u * u
+    v = np.clip((u - TOE_ROLL_START) / (1.0 - TOE_ROLL_START), 0.0, 1.0)
+    toe_pitch = -theta_o * v * v
+    Ry = axis_rotation("y", yaw)
+    lift = np.array([0.0, geo.ankle_height, 0.0])
+    tip = pos + np.einsum("...ij,j->...i", Ry, geo.toe + lift)
+    toe_vec = geo.toe - geo.ball
+    ball = tip - np.einsum("...ij,j->...i", foot_rotation(yaw, toe_pitch), toe_vec)
+    R = foot_rotation(yaw, pitch)
+    ankle = ball - np.einsum("...ij,j->...i", R, geo.ball)
+    return ankle, R, pitch, toe_pitch - pitch
+
+
+def _lowest_forefoot_and_sole(ankle, R, yaw, pitch, toe, geo: FootGeometry):
+    """Heights of heel, ball, toe tip for poses (..., 3), (..., 3, 3)."""
+    heel = ankle + np.einsum("...ij,j->...i", R, geo.heel)
+    ball = ankle + np.einsum("...ij,j->...i", R, geo.ball)
+    Rt = foot_rotation(yaw, pitch + toe)
+    tip = ball + np.einsum("...ij,j->...i", Rt, geo.toe - geo.ball)
+    return heel[..., 1], ball[..., 1], tip[..., 1]
+
+
+class _Swings:
+    """Boundary states of every swing of one foot (vectorised over swings)."""
+
+    def __init__(self, prints, geo: FootGeometry):
+        m = len(prints)
+        self.m = m - 1
+        phi_s, phi_o, t_heel, t_toe, scale_out = _rocker_amplitudes(prints, geo)
+        pos = np.array([f.position for f in prints], dtype=float)
+        yaw = np.unwrap(heading_of(np.array([f.direction for f in prints], dtype=float)))
+        self.phi_s, self.phi_o = phi_s, phi_o
+        self.t_heel, self.t_toe = t_heel, t_toe
+        self.pos, self.yaw = pos, yaw
+        self.theta_o = TOE_OFF_TOE_PITCH * (phi_o / TOE_OFF_PITCH)
+        if self.m <= 0:
+            return
+        k0, k1 = np.arange(m - 1), np.arange(1, m)
+        self.t0 = np.array([prints[k].t_off for k in k0])
+        self.t1 = np.array([prints[k].t_strike for k in k1])
+        self.D = np.maximum(self.t1 - self.t0, 1e-6)
+        # toe-off state (one-sided derivative of the toe rocker at its end)
+        self.theta_o = TOE_OFF_TOE_PITCH * (phi_o / np.maximum(TOE_OFF_PITCH, 1e-12))
+        th0 = self.theta_o[k0]
+        a0, _, p0, b0 = toe_rocker_pose(pos[k0], yaw[k0], 1.0, phi_o[k0], th0, geo)
+        eps = 1e-4
+        am, _, pm, bm = toe_rocker_pose(pos[k0], yaw[k0], 1.0 - eps, phi_o[k0], th0, geo)
+        T = np.maximum(t_toe[k0], 1e-9)[:, None]
+        has = (t_toe[k0] > 0)[:, None]
+        self.A0 = a0
+        self.V0 = np.where(has, (a0 - am) / eps / T, 0.0)
+        self.p0 = p0
+        self.r0 = np.where(has[:, 0], (p0 - pm) / eps / T[:, 0], 0.0)
+        self.b0 = b0                            # toe bend at toe-off
+        self.rb0 = np.where(has[:, 0], (b0 - bm) / eps / T[:, 0], 0.0)
+        eps = 1e-5
+        # heel-strike state
+        self.p1 = phi_s[k1]
+        self.r1 = np.where(t_heel[k1] > 0, -2 * phi_s[k1] / np.maximum(t_heel[k1], 1e-9), 0.0)
+        a1, _ = _stance_pose(pos[k1], yaw[k1], self.p1, geo.heel, geo)
+        ap, _ = _stance_pose(pos[k1], yaw[k1], self.p1 + eps, geo.heel, geo)
+        am, _ = _stance_pose(pos[k1], yaw[k1], self.p1 - eps, geo.heel, geo)
+        self.A1 = a1
+        self.V1 = (ap - am) / (2 * eps) * self.r1[:, None]
+        self.y0, self.y1 = yaw[k0], yaw[k1]
+        self.lift = geo.lift * scale_out[k0]
+        self.c0 = _soft_relu(-self.p0) - self.b0
+        self.c1 = _soft_relu(-self.p1)
+        self.clear = np.zeros(self.m)
+        self._size_clearance(geo)
+
+    def evaluate(self, s: np.ndarray, u: np.ndarray, geo: FootGeometry):
+        """Swing index s (...,) at fraction u (...,) -> ankle, R, yaw, pitch, toe."""
+        D = self.D[s]
+        yaw = self.y0[s] + (self.y1[s] - self.y0[s]) * smoothstep5(u)
+        pitch = quintic_hermite(u, self.p0[s], self.r0[s] * D, self.p1[s], self.r1[s] * D)
+        # the foot travels forward early in the swing (the knee folds and opens early,
+        # as in real swing): the ground path runs on a warped parameter
+        # w = u + k u (1 - u), its end velocities rescaled so the real ones still match
+        k = SWING_EARLY
+        w = u + k * u * (1 - u)
+        ankle = quintic_hermite(w, self.A0[s], self.V0[s] * (D / (1 + k))[..., None], self.A1[s],
+                                self.V1[s] * (D / (1 - k))[..., None])
+        ankle[..., 1] = quintic_hermite(u, self.A0[s][..., 1], self.V0[s][..., 1] * D,
+                                        self.A1[s][..., 1], self.V1[s][..., 1] * D)
+        w_lift = (u * u * (1 - u) ** 6) / (0.0625 * 0.75 ** 6)     # peak 1 at u = 1/4
+        w_mid = 16 * u * u * (1 - u) ** 2
+        ankle[..., 1] += self.lift[s] * w_lift + self.clear[s] * w_mid
+        # toes straighten over the first TOE_RELAX of the swing (cubic Hermite from the
+        # toe-off bend and rate to 0), but never point below the horizontal while the
+        # foot points down (smooth max)
+        w = np.clip(u / TOE_RELAX, 0.0, 1.0)
+        rb = self.rb0[s] * D * TOE_RELAX
+        relax = self.b0[s] * (1 - 3 * w * w + 2 * w ** 3) + rb * (w - 2 * w * w + w ** 3)
+        floor = _soft_relu(-pitch) - self.c0[s] * (1 - u) ** 3 - self.c1[s] * u ** 3
+        toe = relax + _soft_relu(floor - relax)
+        R = foot_rotation(yaw, pitch)
+        return ankle, R, yaw, pitch, toe
+
+    def _size_clearance(self, geo: FootGeometry):
+        u = np.linspace(0.0, 1.0, SWING_GRID)
+        mid = (u >= 0.2) & (u <= 0.8)
+        s = np.repeat(np.arange(self.m)[:, None], SWING_GRID, axis=1)
+        uu = np.broadcast_to(u, s.shape)
+        ankle, R, yaw, pitch, toe = self.evaluate(s, uu, geo)
+        heel, ball, tip = _lowest_forefoot_and_sole(ankle, R, yaw, pitch, toe, geo)
+        fore = np.minimum(ball, tip)[:, mid]
+        w_mid = (16 * uu * uu * (1 - uu) ** 2)[:, mid]
+        need = np.max((TOE_CLEARANCE - fore) / w_mid, axis=1)
+        self.clear = np.maximum(need, 0.0)
+
+
+def foot_tracks(plan: FootprintPlan, rig: Rig, times: np.ndarray) -> Dict[str, FootTrack]:
+    """Both feet's ankle targets and orientations at ``times`` (clamped to the plan)."""
+    t_lo, t_hi = plan.timeline.start, plan.timeline.end
+    t = np.clip(np.asarray(times, dtype=float), t_lo, t_hi)
+    n = len(t)
+    out = {}
+    for side in ("left", "right"):
+        geo = FootGeometry.of(rig, side)
+        prints = sorted(plan.for_foot(side), key=lambda f: f.t_strike)
+        if not prints:
+            raise ValueError(f"the plan has no footprint for the {side} foot")
+        sw = _Swings(prints, geo)
+        strike = np.array([f.t_strike for f in prints])
+        land = np.array([f.t_land for f in prints])
+        lift = np.array([f.t_lift for f in prints])
+        off = np.array([f.t_off for f in prints])
+        k = np.clip(np.searchsorted(strike, t, side="right") - 1, 0, len(prints) - 1)
+        in_stance = t <= off[k] + 1e-12
+        state = np.full(n, SWING)
+        heel_r = in_stance & (t < land[k])
+        toe_r = in_stance & (t > lift[k]) & ~heel_r
+        flat = in_stance & ~heel_r & ~toe_r
+        state[flat], state[heel_r], state[toe_r] = FLAT, HEEL_ROCKER, TOE_ROCKER
+        ankle = np.zeros((n, 3))
+        R = np.zeros((n, 3, 3))
+        yaw = sw.yaw[k].copy()
+        pitch = np.zeros(n)
+        toe = np.zeros(n)
+        # stance: flat
+        idx = np.flatnonzero(flat)
+        ankle[idx] = sw.pos[k[idx]] + [0.0, geo.ankle_height, 0.0]
+        R[idx] = foot_rotation(yaw[idx], 0.0 * yaw[idx])
+        # heel rocker
+        idx = np.flatnonzero(heel_r)
+        if len(idx):
+            kk = k[idx]
+            u = (t[idx] - strike[kk]) / np.maximum(land[kk] - strike[kk], 1e-12)
+            pitch[idx] = sw.phi_s[kk] * (1 - u) ** 2
+            ankle[idx], R[idx] = _stance_pose(sw.pos[kk], yaw[idx], pitch[idx], geo.heel, geo)
+        # toe rocker
+        idx = np.flatnonzero(toe_r)
+        if len(idx):
+            kk = k[idx]
+            u = (t[idx] - lift[kk]) / np.maximum(off[kk] - lift[kk], 1e-12)
+            ankle[idx], R[idx], pitch[idx], toe[idx] = toe_rocker_pose(
+                sw.pos[kk], yaw[idx], u, sw.phi_o[kk], sw.theta_o[kk], geo)
+        # swing (from footprint k to k+1)
+        idx = np.flatnonzero(~in_stance)
+        if len(idx):
+            s = k[idx]
+            u = np.clip((t[idx] - sw.t0[s]) / sw.D[s], 0.0, 1.0)
+            ankle[idx], R[idx], yaw[idx], pitch[idx], toe[idx] = sw.evaluate(s, u, geo)
+        fp_index = np.array([f.index for f in prints])
+        out[side] = FootTrack(ankle, R, yaw, pitch, toe, state,
+                              np.where(in_stance, fp_index[k], -1))
+    # one continuous heading for both feet (unwrapped together)
+    yl, yr = out["left"].yaw, out["right"].yaw
+    shift = np.round((yr[0] - yl[0]) / (2 * np.pi)) * 2 * np.pi
+    if shift:
+        out["right"] = FootTrack(out["right"].ankle, out["right"].rotation, yr - shift,
+                                 out["right"].pitch, out["right"].toe, out["right"].state,
+                                 out["right"].footprint)
+    return out
+
+
+# ------------------------------------------------------------------------ phase & speed
+
+def gait_phase(plan: FootprintPlan, foot: str, times: np.ndarray) -> np.ndarray:
+    """Gait phase of ``foot``: k at its k-th heel strike, k + STANCE_PHASE at toe-off."""
+    prints = sorted(plan.for_foot(foot), key=lambda f: f.t_strike)
+    kt, kv = [], []
+    for k, f in enumerate(prints):
+        kt += [f.t_strike, max(f.t_off, f.t_strike + 1e-9)]
+        kv += [float(k), k + STANCE_PHASE]
+    kt = np.maximum.accumulate(np.array(kt))
+    return np.interp(times, kt, np.array(kv))
+
+
+def relative_speed(plan: FootprintPlan, times: np.ndarray) -> np.ndarray:
+    """Smoothed true relative speed RV(t) = step speed / hip height (0 when standing)."""
+    p = plan.figure.hip_height
+    swings = []
+    for foot in ("left", "right"):
+        prints = sorted(plan.for_foot(foot), key=lambda f: f.t_strike)
+        for a, b in zip(prints[:-1], prints[1:]):
+            swings.append((a.t_off, b.t_strike, b.speed / p))
+    t = np.asarray(times, dtype=float)
+    if not swings:
+        return np.zeros(len(t))
+    swings.sort()
+    kt, kv = [swings[0][0] - WAIT_GAP / 2], [0.0]
+    for i, (t0, t1, v) in enumerate(swings):
+        if kt and t0 - kt[-1] > WAIT_GAP and i > 0:
+            kt += [kt[-1] + WAIT_GAP / 2, t0 - WAIT_GAP / 2]
+            kv += [0.0, 0.0]
+        kt += [t0, t1]
+        kv += [v, v]
+    kt += [kt[-1] + WAIT_GAP / 2]
+    kv += [0.0]
+    kt = np.maximum.accumulate(np.array(kt))
+    rv = np.interp(t, kt, np.array(kv))
+    return np.maximum(gaussian_smooth(t, rv, SPEED_SMOOTH), 0.0)

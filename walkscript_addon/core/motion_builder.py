@@ -1,0 +1,185 @@
+"""FootprintPlan -> Motion: the whole body at every frame (seed section 3, step 3).
+
+Pipeline (all vectorised over frames):
+
+1. Frames: t_i = start + i / fps up to the first frame at or after the end.
+2. CoM: ``com.com_trajectory(plan)`` (linear inverted pendulum), sampled at the frames;
+   the motion's ZMP is the pendulum's, p = x - z_c/g x''.
+3. Feet: ``gait.foot_tracks`` (planted on each footprint through its contact window,
+   heel and toe rockers, smooth swings with toe clearance).
+4. Pelvis (humanoid_root):
+   - horizontal position = the CoM's (the CoM sits at the waist, offset 0);
+   - heading = the mean of both feet's headings, smoothed (sigma ``HEADING_SMOOTH``);
+   - Boulic et al. (1990) at the true relative speed RV (gait.relative_speed):
+     vertical bob of amplitude 0.015 RV Ht twice per cycle (lowest in double support),
+     pelvic rotation 4 RV deg once per cycle (the swing side's hip forward), list
+     (the swing side drops) and a small forward tilt twice per cycle, around a height
+     that sinks by ``WALK_SINK`` RV Ht when walking;
+   - reach: wherever a leg could not reach its ankle target with the knee bent at least
+     ``MIN_KNEE``, the needed drop is computed per frame, spread by a running maximum
+     and smoothed (so the pelvis comes down ahead of time, never pops), and subtracted.
+5. Legs: ``ik.leg_ik`` (exact ankle position and foot orientation; knee along the foot).
+6. Upper body, coupled to the legs' phases:
+   - arms swing opposite to the same-side leg, amplitude 9.88 RV deg (Boulic), a little
+     forward of hanging; elbows bend ``ELBOW_BASE`` + more on the forward swing;
+   - thorax: counter-rotates against the pelvis ((4/3) RV deg) and leads the heading by
+     ``TORSO_LEAD`` s in turns, leans forward a little with speed, stays upright
+     against the pelvic list; solved exactly for vl5's three axes;
+   - head: level, looking along the heading ``HEAD_LEAD`` s ahead (solved for skullbase);
+   - standing still: all amplitudes scale with RV, so waits and the ends are a quiet
+     stance (slightly bent knees, arms hanging, a faint breath in the chest).
+7. Every angle is checked against its limits; a violation is a ValueError that names
+   the axis and time (the models are built to stay inside, so this is a bug, not input).
+
+Angular speed: the models keep every axis below ``MAX_AXIS_SPEED`` rad/s for walks
+within the planner's feasible range (tests check it at 24, 30 and 60 fps).
+"""
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from . import gait
+from .com import com_trajectory
+from .ik import hip_positions, joint_euler_for_world, leg_ik, max_reach, required_pelvis_drop
+from .motion import Motion
+from .plan import FootprintPlan
+from .rig import Rig, axis_rotation, forward_kinematics, load_rig, matrix_to_quat
+
+MAX_AXIS_SPEED = 15.0            # rad/s, bound on every axis (stated, tested)
+HEADING_SMOOTH = 0.20            # s
+TORSO_LEAD = 0.25                # s, thorax anticipates the heading in turns
+HEAD_LEAD = 0.30                 # s
+MIN_KNEE = np.radians(5.0)       # the pelvis comes down rather than straighten a knee further
+DROP_SPREAD = 0.03               # s, running-max radius of the reach drop
+DROP_SMOOTH = 0.02               # s, Gaussian sigma of the reach drop
+STAND_SINK = 0.004               # x H/1.70 m below the rest pelvis height when standing
+WALK_SINK = 0.0                # x RV x Ht: mean pelvis sinks when walking
+BOB = 0.015                      # x RV x Ht (Boulic vertical translation)
+BOB_LOW_PHASE = 0.08             # cycle phase after heel strike of the lowest point
+PELVIS_ROTATION = 4.0            # deg x RV
+PELVIS_LIST = 2.5                # deg x RV (capped at LIST_MAX)
+LIST_MAX = 5.0
+PELVIS_TILT = 1.0                # deg x RV, twice per cycle
+THORAX_ROTATION = 4.0 / 3.0      # deg x RV
+TRUNK_LEAN = (1.0, 2.0)          # deg: standing, + per RV (forward)
+ARM_SWING = 9.88                 # deg x RV
+ARM_SWING_MAX = 30.0
+ARM_FORWARD = 3.0                # deg, arms hang a little forward
+ARM_LAG = 0.03                   # cycle, arms lag the legs
+ARM_OPEN = 4.0                   # deg, hands clear of the thighs
+ELBOW_BASE = (10.0, 8.0)         # deg: standing, + per RV
+ELBOW_FORWARD = 0.7              # extra elbow flexion per degree of forward arm swing
+BREATH = (0.25, 0.25)            # deg amplitude on vl5 bend, Hz
+
+
+def frame_times(plan: FootprintPlan, fps: float) -> np.ndarray:
+    fps = float(fps)
+    if not np.isfinite(fps) or fps <= 0:
+        raise ValueError(f"fps must be a positive number, got {fps!r}")
+    t0, t1 = plan.timeline.start, plan.timeline.end
+    n = int(np.ceil((t1 - t0) * fps - 1e-9)) + 1
+    return t0 + np.arange(n) / fps
+
+
+def _yaw_R(yaw):
+    return axis_rotation("y", yaw)
+
+
+def build_motion(plan: FootprintPlan, fps: float, rig: Rig | None = None, *,
+                 check_limits: bool = True) -> Motion:
+    rig = rig or load_rig(plan.figure.height)
+    if abs(rig.height - plan.figure.height) > 1e-9:
+        raise ValueError(f"rig height {rig.height} differs from the plan's figure height "
+                         f"{plan.figure.height}")
+    times = frame_times(plan, fps)
+    t_end = plan.timeline.end
+    tc = np.minimum(times, t_end)
+    n = len(times)
+    H = rig.height
+    Ht = plan.figure.hip_height
+
+    # --- CoM and ZMP --------------------------------------------------------------
+    traj = com_trajectory(plan)
+    com = traj.sample(tc)
+    zmp = traj.zmp_at(tc)
+
+    # --- feet, phases, speed --------------------------------------------------------
+    feet = gait.foot_tracks(plan, rig, tc)
+    ph_l = gait.gait_phase(plan, "left", tc)
+    ph_r = gait.gait_phase(plan, "right", tc)
+    rv = gait.relative_speed(plan, tc)
+
+    # --- heading -----------------------------------------------------------------------
+    yl, yr = feet["left"].yaw, feet["right"].yaw
+    yr = yl + gait.wrap_angle(yr - yl)
+    heading = gait.gaussian_smooth(times, 0.5 * (yl + yr), HEADING_SMOOTH)
+
+    def ahead(dt):
+        return np.interp(np.minimum(times + dt, times[-1]), times, heading)
+
+    # --- pelvis ------------------------------------------------------------------------
+    two_pi = 2 * np.pi
+    rot = -np.radians(PELVIS_ROTATION) * rv * np.cos(two_pi * ph_l)
+    lst = np.radians(np.minimum(PELVIS_LIST * rv, LIST_MAX)) * np.sin(two_pi * (ph_l + 0.05))
+    tilt = np.radians(PELVIS_TILT) * rv * -np.cos(2 * two_pi * ph_l)
+    root_R = _yaw_R(heading + rot) @ axis_rotation("x", tilt) @ axis_rotation("z", lst)
+    rest_y = rig.rest_positions[0, 1]
+    bob = -BOB * rv * Ht * np.cos(2 * two_pi * (ph_l - BOB_LOW_PHASE))
+    root = np.empty((n, 3))
+    root[:, 0], root[:, 2] = com[:, 0], com[:, 2]
+    root[:, 1] = rest_y - STAND_SINK * H / 1.70 - WALK_SINK * rv * Ht + bob
+    need = np.zeros(n)
+    for s, side in (("l", "left"), ("r", "right")):
+        hip = hip_positions(rig, root, root_R, s)
+        need = np.maximum(need, required_pelvis_drop(hip, feet[side].ankle,
+                                                     max_reach(rig, s, MIN_KNEE)))
+    drop = gait.gaussian_smooth(times, gait.max_filter(times, need, DROP_SPREAD), DROP_SMOOTH)
+    drop = np.maximum(drop, need)
+    root[:, 1] -= drop
+
+    # --- legs ----------------------------------------------------------------------------
+    angles = np.zeros((n, len(rig.axis_ids)))
+    col = {a: i for i, a in enumerate(rig.axis_ids)}
+    for s, side in (("l", "left"), ("r", "right")):
+        f = feet[side]
+        leg, _ = leg_ik(rig, s, root, root_R, f.ankle, f.rotation, f.toe)
+        for k, v in leg.items():
+            angles[:, col[k]] = v
+
+    # --- upper body --------------------------------------------------------------------
+    F = rig.frames
+    j_vl5, j_vc7, j_skull = (rig.joint_index(j) for j in ("vl5", "vc7", "skullbase"))
+    W_root = root_R @ F[0]
+    thorax_yaw = ahead(TORSO_LEAD) + np.radians(THORAX_ROTATION) * rv * np.cos(two_pi * ph_l)
+    breath = np.radians(BREATH[0]) * np.sin(two_pi * BREATH[1] * (times - times[0]))
+    lean = np.radians(TRUNK_LEAN[0] + TRUNK_LEAN[1] * rv) + breath
+    W_thorax = _yaw_R(thorax_yaw) @ axis_rotation("x", lean) @ F[j_vl5]
+    e = joint_euler_for_world(rig, j_vl5, W_root, W_thorax)
+    angles[:, col["vl5_bend"]], angles[:, col["vl5_twist"]], angles[:, col["vl5_lean"]] = e.T
+    W_vc7 = W_thorax @ (F[j_vl5].T @ F[j_vc7])
+    W_head = _yaw_R(ahead(HEAD_LEAD)) @ F[j_skull]
+    e = joint_euler_for_world(rig, j_skull, W_vc7, W_head)
+    angles[:, col["skullbase_nod"]], angles[:, col["skullbase_turn"]], angles[:, col["skullbase_tilt"]] = e.T
+
+    amp = np.radians(np.minimum(ARM_SWING * rv, ARM_SWING_MAX))
+    for s, other in (("l", ph_r), ("r", ph_l)):
+        swing = amp * np.cos(two_pi * (other - ARM_LAG))
+        angles[:, col[f"{s}_shoulder_swing"]] = np.radians(ARM_FORWARD) * np.minimum(rv, 1.0) + swing
+        angles[:, col[f"{s}_shoulder_armpit"]] = np.radians(ARM_OPEN) * (1 if s == "l" else -1)
+        angles[:, col[f"{s}_elbow_flex"]] = (np.radians(ELBOW_BASE[0] + ELBOW_BASE[1] * rv)
+                                             + ELBOW_FORWARD * (swing + amp) / 2)
+
+    # --- limits ------------------------------------------------------------------------
+    lo, hi = rig.limits[:, 0], rig.limits[:, 1]
+    bad = (angles < lo - 1e-9) | (angles > hi + 1e-9)
+    if check_limits and bad.any():
+        i, j = np.argwhere(bad)[0]
+        raise ValueError(f"axis {rig.axis_ids[j]} ({rig.axis_names[j]}) leaves its limits "
+                         f"[{np.degrees(lo[j]):.0f}, {np.degrees(hi[j]):.0f}] deg at "
+                         f"t = {times[i]:.3f} s: {np.degrees(angles[i, j]):.1f} deg")
+
+    return Motion(fps=float(fps), times=times, root_position=root,
+                  root_rotation=matrix_to_quat(root_R), angles=angles,
+                  axis_names=tuple(rig.axis_ids), com=com, zmp=zmp, plan=plan)
