@@ -12,7 +12,13 @@ Per footprint, in time order:
 
 The two footprints the figure starts on have t_strike = t_land = timeline.start; the
 two it ends on have t_lift = t_off = timeline.end. A footprint under a standing foot
-spans every wait and command in which that foot does not move.
+spans every wait and command in which that foot does not move: the pair one command ends
+on is the pair the next starts from (the same footprints, never duplicated).
+
+``command`` is the index of the TimedCommand whose step placed the footprint (-1 for the
+initial pair); ``speed`` the true speed of that step (0 for turning steps on the spot and
+the closing step). How the times are chosen: walkscript_addon/core/planner.py. The JSON
+form: docs/plan-json.md.
 """
 from __future__ import annotations
 

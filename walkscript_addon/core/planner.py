@@ -365,12 +365,19 @@ def _contacts(T0: float, land: np.ndarray, tau_c: float, phi: np.ndarray):
     return (np.append(strike, strike_c), np.append(land, land_c), lift_prev, off_prev)
 
 
-def _right(h: np.ndarray) -> np.ndarray:
-    return np.stack([-np.cos(h), np.zeros_like(h), np.sin(h)], axis=-1)
-
-
 def _facing(h: np.ndarray) -> np.ndarray:
-    return np.stack([np.sin(h), np.zeros_like(h), np.cos(h)], axis=-1)
+    """Unit facing (sin h, 0, cos h); round-off below 1e-15 snapped to 0 so axis-aligned
+    directions are exact."""
+    s, c = np.sin(h), np.cos(h)
+    s = np.where(np.abs(s) < 1e-15, 0.0, s)
+    c = np.where(np.abs(c) < 1e-15, 0.0, c)
+    return np.stack([s, np.zeros_like(h), c], axis=-1)
+
+
+def _right(h: np.ndarray) -> np.ndarray:
+    """The figure's right for facing h: facing x up = (-cos h, 0, sin h)."""
+    f = _facing(h)
+    return np.stack([-f[..., 2], f[..., 1], f[..., 0]], axis=-1)
 
 
 class _Steps:
