@@ -162,6 +162,9 @@ def main(argv=None) -> int:
     except BatchError as err:
         print(f"walkscript_batch: {err}", file=sys.stderr)
         return 1
+    except (ValueError, OSError) as err:   # bad input the core or the OS refused
+        print(f"walkscript_batch: {err}", file=sys.stderr)
+        return 1
     except Exception as err:  # noqa: BLE001 - the batch's contract: a message, exit 1
         import traceback
         traceback.print_exc()

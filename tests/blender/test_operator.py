@@ -36,6 +36,10 @@ def test_bad_script_through_the_operator(ws, scene):
     _setup(scene, SEED)
     assert bpy.ops.walkscript.generate_walk() == {'FINISHED'}
     text = _setup(scene, BAD, "bad.walk")
+    # an open Text Editor (showing another text) is made to show the script at the error
+    area = bpy.context.screen.areas[-1]
+    area.type = 'TEXT_EDITOR'
+    area.spaces.active.text = bpy.data.texts["walk.walk"]
     before = ws.blender.character.counts()
     inputs = bpy.data.objects["walker"]["walkscript_inputs"]
     with pytest.raises(RuntimeError) as err:
@@ -47,6 +51,7 @@ def test_bad_script_through_the_operator(ws, scene):
     # the text's cursor sits on the error, the offending token selected
     assert text.current_line_index == 1 and text.current_character == 22
     assert text.select_end_line_index == 1 and text.select_end_character == 23
+    assert area.spaces.active.text == text
 
 
 def test_execute_returns_cancelled_on_a_script_error(ws, scene):

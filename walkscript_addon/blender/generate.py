@@ -141,6 +141,7 @@ def generate_walk(scene_or_context, text: str, *, name: str = "walker", height: 
     last_key = int(math.ceil(float(frames[-1]) - 1e-6))
     if scene.frame_end < last_key:
         scene.frame_end = last_key
+    context.view_layer.update()   # world matrices of the new objects valid for callers
 
     if report is not None:
         steps = len(gen.plan.footprints)

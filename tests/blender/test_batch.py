@@ -1,0 +1,133 @@
+"""The headless entry point, run as a user runs it: ``python scripts/walkscript_batch.py``
+in a subprocess (a Python with the bpy module)."""
+import json
+import os
+import struct
+import subprocess
+import sys
+
+import bpy
+import pytest
+
+from conftest import EXAMPLES, ROOT
+
+BATCH = os.path.join(ROOT, "scripts", "walkscript_batch.py")
+SEED = os.path.join(EXAMPLES, "seed.walk")
+
+
+def _run(*args, timeout=300):
+    return subprocess.run([sys.executable, BATCH, *map(str, args)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def _core_plan(path, fps, *extra):
+    out = subprocess.run([sys.executable, "-m", "walkscript_addon.core", "plan", str(path),
+                          "--json", "--fps", str(fps), *extra], cwd=ROOT,
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout)
+
+
+def _objects_in(blend):
+    with bpy.data.libraries.load(str(blend)) as (src, _dst):
+        return list(src.objects), list(src.actions), list(src.collections)
+
+
+@pytest.mark.parametrize("example,fps", [("seed.walk", 24), ("stroll.walk", 30)])
+def test_plan_json_equals_the_core_cli(tmp_path, example, fps):
+    path = os.path.join(EXAMPLES, example)
+    plan, blend = tmp_path / "plan.json", tmp_path / "out.blend"
+    run = _run("--script", path, "--plan-json", plan, "--out-blend", blend, "--fps", fps)
+    assert run.returncode == 0, run.stderr
+    assert json.loads(plan.read_text()) == _core_plan(path, fps)
+    objects, actions, colls = _objects_in(blend)
+    assert "walker" in objects and "walker.walk" in actions
+    assert {"walker", "walker.footprints"} <= set(colls)
+    n = len(json.loads(plan.read_text())["footprints"])
+    assert sum(1 for o in objects if o.startswith("walker.fp.")) == n
+
+
+def test_text_block_of_a_blend_and_options(tmp_path):
+    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+    with open(os.path.join(EXAMPLES, "stroll.walk"), encoding="utf-8") as fh:
+        body = fh.read()
+    bpy.data.texts.new("stroll").from_string(body)
+    bpy.context.scene.render.fps = 25
+    src = tmp_path / "scene.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(src))
+    plan, out = tmp_path / "plan.json", tmp_path / "out.blend"
+    run = _run("--blend", src, "--text", "stroll", "--plan-json", plan, "--out-blend", out,
+               "--height", 1.62, "--name", "gardener", "--first-foot", "left")
+    assert run.returncode == 0, run.stderr
+    got = json.loads(plan.read_text())
+    script = tmp_path / "stroll.walk"
+    script.write_text(body)
+    assert got == _core_plan(script, 25, "--height", "1.62", "--first-foot", "left")
+    objects, _, _ = _objects_in(out)
+    assert "gardener" in objects
+    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+
+
+def test_bad_script_exit_code_2(tmp_path):
+    bad = tmp_path / "bad.walk"
+    bad.write_text("walk from(-5,0,0) to(5,0,0) during10.0\nwalk to(6,0,0) during x\n")
+    out = tmp_path / "out.blend"
+    run = _run("--script", bad, "--out-blend", out)
+    assert run.returncode == 2
+    assert run.stderr.strip().splitlines()[-1].startswith(f"{bad}:2:23: expected a number")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("args,needle", [
+    (("--script", "/nonexistent/x.walk"), "cannot read /nonexistent/x.walk"),
+    (("--blend", "/nonexistent/s.blend", "--text", "walk"), "no such file"),
+    (("--script", SEED, "--height", "-1"), "--height must be a positive"),
+    (("--script", SEED, "--fps", "0"), "--fps must be a positive"),
+    ((), "one of the arguments --script --text is required"),
+])
+def test_other_errors_exit_code_1(args, needle):
+    run = _run(*args)
+    assert run.returncode == 1, (run.returncode, run.stderr)
+    assert needle in run.stderr, run.stderr
+
+
+def test_missing_text_block_names_the_ones_there(tmp_path):
+    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+    bpy.data.texts.new("notes")
+    src = tmp_path / "scene.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(src))
+    run = _run("--blend", src, "--text", "walk")
+    assert run.returncode == 1 and "no text block 'walk'" in run.stderr and "notes" in run.stderr
+    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+
+
+def _png_size(path):
+    with open(path, "rb") as fh:
+        head = fh.read(24)
+    assert head[:8] == b"\x89PNG\r\n\x1a\n"
+    return struct.unpack(">II", head[16:24])
+
+
+def test_preview_contact_sheet(tmp_path):
+    png = tmp_path / "sheet.png"
+    run = _run("--script", os.path.join(EXAMPLES, "short.walk"), "--preview", png)
+    assert run.returncode == 0, run.stderr
+    w, h = _png_size(png)
+    assert (w, h) == (3 * 480 + 4 * 4, 2 * 300 + 3 * 4)
+    img = bpy.data.images.load(str(png))
+    try:
+        import numpy as np
+        px = np.empty(w * h * 4, dtype=np.float32)
+        img.pixels.foreach_get(px)
+        px = px.reshape(h, w, 4)[..., :3]
+        # each tile shows something: not one flat colour
+        for r in range(2):
+            for c in range(3):
+                y0, x0 = 4 + r * 304, 4 + c * 484
+                tile = px[y0:y0 + 300, x0:x0 + 480]
+                assert tile.std() > 0.02
+        # the left (blue) and right (orange) soles/limbs both appear
+        blue = (px[..., 2] > px[..., 0] + 0.15).sum()
+        orange = (px[..., 0] > px[..., 2] + 0.25).sum()
+        assert blue > 200 and orange > 200, (blue, orange)
+    finally:
+        bpy.data.images.remove(img)
