@@ -464,3 +464,26 @@ def test_failed_resync_after_the_strip_shrank_leaves_the_scene(mods, scene, tmp_
         bpy.ops.walkscript.resync()
     assert datablock_counts(bpy) == counts
     assert armature(mods, scene).session_uid == uid
+
+
+def test_resync_can_be_undone(mods, scene, tmp_path):
+    """Undo as the UI drives it (the operator called with undo=True pushes its step)."""
+    sync = mods["sync"]
+    strip = add_sound(scene, tmp_path, "narration", 3.0, 48)
+    assert generate(scene, NARRATION) == {'FINISHED'}
+    before = _footfalls(plan_of(mods, armature(mods, scene)))
+    strip.frame_start += 12
+    bpy.ops.ed.undo_push(message="move the narration")
+    assert bpy.ops.walkscript.resync('EXEC_DEFAULT', True) == {'FINISHED'}
+    after = _footfalls(plan_of(mods, armature(mods, scene)))
+    assert np.all(np.abs(after - before - 0.5) < 1e-9)
+    bpy.ops.ed.undo()
+    scene = bpy.context.scene
+    obj = armature(mods, scene)
+    assert np.all(np.abs(_footfalls(plan_of(mods, obj)) - before) < 1e-9)
+    assert scene.sequence_editor.strips_all["narration"].frame_final_start == 60
+    assert [m.ref.name for m in sync.moved_anchors(obj, scene)] == ["narration"]
+    bpy.ops.ed.redo()
+    obj = armature(mods, bpy.context.scene)
+    assert np.all(np.abs(_footfalls(plan_of(mods, obj)) - after) < 1e-9)
+    assert sync.moved_anchors(obj, bpy.context.scene) == []
