@@ -1,0 +1,403 @@
+"""The H-Anim scene shared by the VRML97 and X3D writers: a Motion as joints, segments,
+keyframes, footprint markers and a viewpoint, plus the number formatting and the
+atomic file writing both writers use. No bpy.
+
+H-Anim's model (1.1 and 2.0 alike): every Joint is a Transform whose ``center`` is the
+joint's position in the humanoid's default pose, in humanoid coordinates, and whose
+``translation`` is 0 (the root's carries the walk). Segment geometry is given in the same
+humanoid coordinates of the default pose. A joint's ``rotation`` turns everything below it
+about its centre, in its parent joint's (rest-pose) coordinate system. With the rig's
+default pose (rigs/README.md: the figure at the origin facing +Z, Y up, left side +X,
+which is H-Anim's own default pose) the mapping from the rig's FK (core/rig.py) is:
+
+    G_j = W_j @ F_j.T                the rotation carrying joint j's rest coordinates to world
+    Q_j = G_parent.T @ G_j           joint j's H-Anim ``rotation`` (for the root: G_root)
+        = F_j @ E_j @ F_j.T          (the joint's local Euler rotation, seen in body axes)
+    T_root = P_root - rest_root      the root joint's ``translation``
+
+and nested H-Anim Transforms reproduce FK exactly: P_j = P_parent + G_parent @ (rest_j -
+rest_parent). ``hanim_world_positions`` replays that composition in numpy, independent
+of ``forward_kinematics``, for the tests.
+"""
+from __future__ import annotations
+
+import io
+import os
+import re
+import tempfile
+from dataclasses import dataclass
+from typing import Callable, Sequence, Tuple
+
+import numpy as np
+
+from .motion import Motion
+from .rig import Rig, forward_kinematics, matrix_to_quat, quat_to_matrix
+
+NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+# colours (diffuse) by body side; the figure reads left/right at a glance
+COLOR_LEFT = (0.20, 0.42, 0.80)
+COLOR_RIGHT = (0.80, 0.30, 0.22)
+COLOR_CENTRE = (0.72, 0.70, 0.66)
+COLOR_HEAD = (0.88, 0.74, 0.60)
+COLOR_FOOTPRINT = {"left": (0.45, 0.62, 0.95), "right": (0.95, 0.55, 0.45)}
+COLOR_GROUND = (0.82, 0.84, 0.80)
+
+FOOTPRINT_THICKNESS = 0.004      # metres: flat markers, lying on the ground
+GROUND_THICKNESS = 0.01
+
+
+class ExportError(RuntimeError):
+    """An export that cannot be done (nothing to export, a path that cannot be written).
+    Nothing is written when it is raised."""
+
+
+@dataclass(frozen=True, eq=False)
+class Segment:
+    name: str
+    joint: int                    # index of the joint it rides on
+    center: np.ndarray            # (3,) rest humanoid coords
+    rotation: np.ndarray          # (4,) axis-angle: box axes = the joint's rest frame axes
+    size: np.ndarray              # (3,)
+    color: Tuple[float, float, float]
+
+
+@dataclass(frozen=True, eq=False)
+class Marker:
+    """A flat box lying on the ground (a footprint, or the ground itself)."""
+    label: str
+    center: np.ndarray            # (3,)
+    rotation: np.ndarray          # (4,) axis-angle about +Y
+    size: np.ndarray              # (3,)
+    color: Tuple[float, float, float]
+
+
+@dataclass(frozen=True, eq=False)
+class View:
+    description: str
+    position: np.ndarray          # (3,)
+    orientation: np.ndarray       # (4,) axis-angle
+    field_of_view: float
+
+
+@dataclass(frozen=True, eq=False)
+class HAnimFigure:
+    name: str                     # humanoid name; DEF names are f"{name}_{joint}"
+    joint_names: Tuple[str, ...]
+    parents: np.ndarray           # (J,)
+    centers: np.ndarray           # (J, 3) joint centres, rest humanoid coords
+    segments: Tuple[Segment, ...]
+    duration: float               # seconds (cycleInterval)
+    keys: np.ndarray              # (n,) fractions in [0, 1], keys[0] == 0, keys[-1] == 1
+    animated: Tuple[int, ...]     # joint indices that get an OrientationInterpolator
+    rotations: np.ndarray         # (n, len(animated), 4) axis-angle per key
+    root_translation: np.ndarray  # (n, 3) the root joint's translation per key
+    footprints: Tuple[Marker, ...]
+    ground: Marker
+    view: View                    # frames the whole walk
+    follow_offset: np.ndarray     # (3,) follow-camera position relative to the root's path
+    follow_orientation: np.ndarray  # (4,)
+    info: Tuple[str, ...]
+
+    def def_name(self, joint_or_segment: str) -> str:
+        return f"{self.name}_{joint_or_segment}"
+
+    @property
+    def clock_def(self) -> str:
+        return f"{self.name}_clock"
+
+    @property
+    def humanoid_def(self) -> str:
+        return f"{self.name}_Humanoid"
+
+
+# --------------------------------------------------------------------------- rotations
+
+def quat_to_axis_angle(q: np.ndarray) -> np.ndarray:
+    """(..., 4) unit quaternions (w, x, y, z) -> (..., 4) VRML rotations (x, y, z, angle).
+
+    The angle is 2*atan2(|v|, w) in [0, 2*pi); a zero rotation gets the axis (0, 0, 1)."""
+    q = np.asarray(q, dtype=float)
+    v = q[..., 1:]
+    s = np.linalg.norm(v, axis=-1)
+    angle = 2.0 * np.arctan2(s, q[..., 0])
+    safe = s > 1e-12
+    axis = np.where(safe[..., None], v / np.where(safe, s, 1.0)[..., None], [0.0, 0.0, 1.0])
+    return np.concatenate([axis, np.where(safe, angle, 0.0)[..., None]], axis=-1)
+
+
+def axis_angle_to_matrix(r: np.ndarray) -> np.ndarray:
+    """(..., 4) (x, y, z, angle) -> (..., 3, 3) (Rodrigues)."""
+    r = np.asarray(r, dtype=float)
+    axis = r[..., :3] / np.linalg.norm(r[..., :3], axis=-1, keepdims=True)
+    a = r[..., 3]
+    c, s = np.cos(a), np.sin(a)
+    x, y, z = axis[..., 0], axis[..., 1], axis[..., 2]
+    C = 1 - c
+    out = np.empty(r.shape[:-1] + (3, 3))
+    out[..., 0, 0] = c + x * x * C
+    out[..., 0, 1] = x * y * C - z * s
+    out[..., 0, 2] = x * z * C + y * s
+    out[..., 1, 0] = y * x * C + z * s
+    out[..., 1, 1] = c + y * y * C
+    out[..., 1, 2] = y * z * C - x * s
+    out[..., 2, 0] = z * x * C - y * s
+    out[..., 2, 1] = z * y * C + x * s
+    out[..., 2, 2] = c + z * z * C
+    return out
+
+
+def matrix_to_axis_angle(m: np.ndarray) -> np.ndarray:
+    return quat_to_axis_angle(matrix_to_quat(m))
+
+
+def continuous_quats(q: np.ndarray) -> np.ndarray:
+    """(n, ..., 4): flip signs along axis 0 so consecutive keys are on the same hemisphere
+    (the short way round between keys for any interpolator)."""
+    q = np.array(q, dtype=float, copy=True)
+    if len(q) < 2:
+        return q
+    dots = np.einsum("i...k,i...k->i...", q[1:], q[:-1])
+    flips = np.cumprod(np.where(dots < 0, -1.0, 1.0), axis=0)
+    q[1:] *= flips[..., None]
+    return q
+
+
+def yaw_axis_angle(direction: np.ndarray) -> np.ndarray:
+    """Ground direction -> rotation about +Y turning +Z onto it."""
+    d = np.asarray(direction, dtype=float)
+    return np.array([0.0, 1.0, 0.0, float(np.arctan2(d[0], d[2]))])
+
+
+def look_at_orientation(eye: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """VRML/X3D Viewpoint orientation (axis-angle) looking from eye at target, +Y up
+    (the default view looks along -Z with +Y up)."""
+    back = np.asarray(eye, float) - np.asarray(target, float)
+    back /= np.linalg.norm(back)
+    right = np.cross([0.0, 1.0, 0.0], back)
+    if np.linalg.norm(right) < 1e-9:              # looking straight down/up
+        right = np.array([1.0, 0.0, 0.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(back, right)
+    return matrix_to_axis_angle(np.stack([right, up, back], axis=1))
+
+
+# --------------------------------------------------------------------------- the scene
+
+def _segment_color(name: str) -> Tuple[float, float, float]:
+    if name.startswith("l_"):
+        return COLOR_LEFT
+    if name.startswith("r_"):
+        return COLOR_RIGHT
+    if name in ("skull",):
+        return COLOR_HEAD
+    return COLOR_CENTRE
+
+
+def check_name(name: str) -> str:
+    if not isinstance(name, str) or not NAME_RE.match(name):
+        raise ValueError(f"humanoid name must be a letter or '_' followed by letters, digits "
+                         f"or '_' (it prefixes every DEF name), got {name!r}")
+    return name
+
+
+def build_hanim(motion: Motion, rig: Rig, name: str = "walker") -> HAnimFigure:
+    """The H-Anim figure of a whole Motion: one key per motion frame."""
+    check_name(name)
+    if tuple(motion.axis_names) != tuple(rig.axis_ids):
+        raise ValueError("the motion's axes are not the rig's: "
+                         f"{tuple(motion.axis_names)[:3]}... vs {tuple(rig.axis_ids)[:3]}...")
+    times = np.asarray(motion.times, dtype=float)
+    n = len(times)
+    if n < 2:
+        raise ValueError(f"a motion needs at least 2 frames to export, got {n}")
+    duration = float(times[-1] - times[0])
+    if not duration > 0:
+        raise ValueError(f"the motion's frames span no time (first {times[0]}, last {times[-1]})")
+    keys = (times - times[0]) / duration
+    keys[0], keys[-1] = 0.0, 1.0
+
+    pos, rot = forward_kinematics(rig, motion.root_position, motion.root_rotation, motion.angles)
+    F = rig.frames
+    G = rot @ np.swapaxes(F, -1, -2)[None]                  # (n, J, 3, 3)
+    Q = np.empty_like(G)
+    Q[:, 0] = G[:, 0]
+    par = rig.parents[1:]
+    Q[:, 1:] = np.swapaxes(G[:, par], -1, -2) @ G[:, 1:]
+    animated = sorted({0} | set(int(j) for j in rig.axis_joint))
+    quats = continuous_quats(matrix_to_quat(Q[:, animated]))
+    rotations = quat_to_axis_angle(quats)
+    root_translation = pos[:, 0] - rig.rest_positions[0]
+
+    segments = []
+    for s in rig.segments:
+        j = rig.joint_index(s["joint"])
+        segments.append(Segment(
+            name=s["name"], joint=j, center=np.asarray(s["center"], float),
+            rotation=matrix_to_axis_angle(F[j]), size=np.asarray(s["size"], float),
+            color=_segment_color(s["name"])))
+
+    # footprint markers: heel-to-toe boxes around the ground point under the ankle
+    fig = motion.plan.figure
+    sole = rig.sole_points["left"]
+    heel_z, toe_z = float(sole["heel"][2]), float(sole["toe"][2])
+    length, width = toe_z - heel_z, fig.foot_width
+    prints = []
+    for fp in motion.plan.footprints:
+        d = np.asarray(fp.direction, float)
+        d = d / np.linalg.norm(d)
+        c = np.asarray(fp.position, float) + d * 0.5 * (heel_z + toe_z)
+        c[1] = FOOTPRINT_THICKNESS / 2
+        prints.append(Marker(
+            label=f"footprint_{fp.index}_{fp.foot}", center=c, rotation=yaw_axis_angle(d),
+            size=np.array([width, FOOTPRINT_THICKNESS, length]), color=COLOR_FOOTPRINT[fp.foot]))
+
+    # the region the walk covers, on the ground
+    pts = [pos[:, 0, [0, 2]]] + [np.asarray(fp.position, float)[None, [0, 2]]
+                                 for fp in motion.plan.footprints]
+    xz = np.concatenate(pts, axis=0)
+    lo, hi = xz.min(axis=0) - 0.6, xz.max(axis=0) + 0.6
+    centre_xz = 0.5 * (lo + hi)
+    ground = Marker(
+        label="ground", center=np.array([centre_xz[0], -GROUND_THICKNESS / 2 - 1e-4, centre_xz[1]]),
+        rotation=np.array([0.0, 0.0, 1.0, 0.0]),
+        size=np.array([hi[0] - lo[0] + 2.0, GROUND_THICKNESS, hi[1] - lo[1] + 2.0]),
+        color=COLOR_GROUND)
+
+    view = _framing_view(xz, rig.height)
+    fwd = np.array([0.0, 0.35 * rig.height, 1.0])
+    follow_offset = np.array([0.0, 0.55 * rig.height, 4.2 * rig.height / 1.70])
+    follow_orientation = look_at_orientation(follow_offset, fwd * [0, 1, 0])
+    info = (f"WalkScript walk: {n} keys at {motion.fps:g} fps over {duration:.6g} s",
+            f"rig {rig.name}, height {rig.height:g} m, {len(rig.axis_ids)} rotation axes",
+            "coordinates: metres, X right, Y up, Z toward the viewer (H-Anim default pose faces +Z)")
+    return HAnimFigure(
+        name=name, joint_names=tuple(rig.joint_names), parents=np.asarray(rig.parents),
+        centers=np.asarray(rig.rest_positions, float), segments=tuple(segments),
+        duration=duration, keys=keys, animated=tuple(animated), rotations=rotations,
+        root_translation=root_translation, footprints=tuple(prints), ground=ground, view=view,
+        follow_offset=follow_offset, follow_orientation=follow_orientation, info=info)
+
+
+def _framing_view(xz: np.ndarray, height: float, fov: float = 0.785398,
+                  aspect: float = 4.0 / 3.0, elevation: float = np.radians(18.0)) -> View:
+    """A Viewpoint seeing every point of the walk's ground region (and the figure's
+    height) from the side of its longest extent, on the viewer's (+Z) side."""
+    c = xz.mean(axis=0)
+    d = xz - c
+    cov = d.T @ d
+    w, v = np.linalg.eigh(cov + 1e-12 * np.eye(2))
+    u = v[:, np.argmax(w)]                              # principal ground direction (x, z)
+    nrm = np.array([-u[1], u[0]])
+    if nrm[1] < -1e-9 or (abs(nrm[1]) <= 1e-9 and nrm[0] < 0):
+        nrm = -nrm                                       # look from the +Z side
+    along, across = d @ u, d @ nrm
+    mid = c + u * 0.5 * (along.max() + along.min()) + nrm * 0.5 * (across.max() + across.min())
+    half_len = 0.5 * (along.max() - along.min()) + 0.8
+    half_depth = 0.5 * (across.max() - across.min()) + 0.5
+    t = np.tan(fov / 2)
+    dist = max(half_len / (t * aspect), 0.75 * height / t) + half_depth
+    target = np.array([mid[0], 0.45 * height, mid[1]])
+    dirn = np.array([nrm[0] * np.cos(elevation), np.sin(elevation), nrm[1] * np.cos(elevation)])
+    eye = target + dirn * dist
+    return View("the whole walk", eye, look_at_orientation(eye, target), fov)
+
+
+# --------------------------------------------------------------------------- replay (tests)
+
+def hanim_world_positions(fig: HAnimFigure, frame: int | np.ndarray) -> np.ndarray:
+    """World joint centres (k, J, 3) at key index/indices ``frame``, composing the H-Anim
+    Transforms (x -> T + C + R (x - C) down the tree) exactly as a viewer does."""
+    frame = np.atleast_1d(frame)
+    J = len(fig.joint_names)
+    k = len(frame)
+    local = np.tile(np.eye(3), (k, J, 1, 1))
+    local[:, list(fig.animated)] = axis_angle_to_matrix(fig.rotations[frame])
+    M = np.empty((k, J, 3, 3))
+    t = np.empty((k, J, 3))
+    out = np.empty((k, J, 3))
+    for j in range(J):
+        c = fig.centers[j]
+        tr = fig.root_translation[frame] if j == 0 else np.zeros((k, 3))
+        # this joint's Transform: x -> tr + c + R (x - c)
+        if j == 0:
+            M[:, j] = local[:, j]
+            t[:, j] = tr + c - local[:, j] @ c
+        else:
+            p = fig.parents[j]
+            M[:, j] = M[:, p] @ local[:, j]
+            t[:, j] = (M[:, p] @ (c - local[:, j] @ c)[..., None])[..., 0] + t[:, p]
+        out[:, j] = (M[:, j] @ c) + t[:, j]
+    return out
+
+
+# --------------------------------------------------------------------------- formatting
+
+def format_rows(values: np.ndarray, fmt: str, row_sep: str = ",\n", indent: str = "") -> str:
+    """(n, k) numbers -> one line per row, each row ``fmt`` repeated k times with spaces,
+    rows separated by ``row_sep``. One %-operation over the flat array (fast)."""
+    a = np.asarray(values, dtype=float)
+    if a.ndim == 1:
+        a = a[:, None]
+    n, k = a.shape
+    row = indent + " ".join([fmt] * k)
+    body = (row + row_sep) * (n - 1) + row
+    a = np.where(np.abs(a) < 5e-10, 0.0, a)       # no '-0.000000'
+    return body % tuple(a.ravel().tolist())
+
+
+def format_flat(values: np.ndarray, fmt: str, per_line: int = 10, indent: str = "") -> str:
+    """(n,) numbers -> space separated, ``per_line`` per line."""
+    a = np.asarray(values, dtype=float).ravel()
+    n = len(a)
+    parts = []
+    for start in range(0, n, per_line * 1000):
+        chunk = a[start:start + per_line * 1000]
+        m = len(chunk)
+        full, rest = divmod(m, per_line)
+        line = indent + " ".join([fmt] * per_line)
+        body = "\n".join([line] * full)
+        if rest:
+            body = (body + "\n" if full else "") + indent + " ".join([fmt] * rest)
+        parts.append(body % tuple(chunk.tolist()))
+    return "\n".join(parts)
+
+
+def vec(v: Sequence[float], fmt: str = "%.7g") -> str:
+    return " ".join(fmt % (0.0 if abs(float(x)) < 5e-10 else float(x)) for x in v)
+
+
+# --------------------------------------------------------------------------- files
+
+def atomic_write(path: str | os.PathLike, write: Callable[[io.TextIOBase], None]) -> str:
+    """Write a text file via a temporary file in the same folder, then os.replace: a
+    failure leaves no partial file (and an existing file untouched)."""
+    path = os.fspath(path)
+    if not path:
+        raise ExportError("no output path given")
+    folder = os.path.dirname(os.path.abspath(path))
+    if os.path.isdir(path):
+        raise ExportError(f"cannot write {path!r}: it is a folder")
+    if not os.path.isdir(folder):
+        raise ExportError(f"cannot write {path!r}: the folder {folder!r} does not exist")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp",
+                                   dir=folder)
+    except OSError as e:
+        raise ExportError(f"cannot write {path!r}: {e.strerror or e}") from e
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
+            write(fh)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)        # mkstemp's 0600 is not what a user expects
+        os.replace(tmp, path)
+    except BaseException as e:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        if isinstance(e, OSError):
+            raise ExportError(f"cannot write {path!r}: {e.strerror or e}") from e
+        raise
+    return path
