@@ -109,3 +109,62 @@ def test_random_turn_on_the_spot(start, target, stretch, first):
     assert plan_violations(plan) == []
     placed = [f for f in plan.footprints if f.command == 1]
     assert all(f.speed == 0.0 for f in placed)
+
+
+# -- fuzzing the whole text -> plan path --------------------------------------------------
+
+numbers = st.one_of(st.floats(-50, 50, allow_nan=False).map(lambda x: f"{x:.3g}"),
+                    st.sampled_from(["0", "0.0", "10", "1e3", "600", "0.001", "1e-9"]))
+vectors = st.tuples(numbers, st.sampled_from(["0", "0", "0", "1"]), numbers).map(
+    lambda v: f"({v[0]},{v[1]},{v[2]})")
+anchors = st.sampled_from(['marker("cue")', 'marker("nope")', 'strip("vo")', 'strip("x")',
+                           'marker("cue") + 0.5'])
+clauses = st.lists(st.one_of(
+    st.builds(lambda n: f"during {n}", numbers),
+    st.builds(lambda n: f"at {n}", numbers),
+    st.builds(lambda n: f"until {n}", numbers),
+    st.builds(lambda a: f"at {a}", anchors),
+    st.builds(lambda a: f"until {a}", anchors),
+    st.just('during strip("vo")'),
+    st.just("leftfirst"), st.just("rightfirst"),
+    st.just('steps on markers("b*")')), max_size=3)
+lines = st.one_of(
+    st.builds(lambda f, t, c: f"walk {f}to{t} " + " ".join(c),
+              st.one_of(st.just(""), vectors.map(lambda v: f"from{v} ")), vectors, clauses),
+    st.builds(lambda v: f"turn.to{v}", vectors),
+    st.builds(lambda v, c: f"turn.to{v} " + " ".join(c), vectors, clauses),
+    st.builds(lambda n, c: f"wait {n} " + " ".join(c), numbers, clauses),
+    st.just("# a comment"), st.just(""))
+
+coords = st.floats(-12, 12, allow_nan=False).map(lambda x: f"{x:.2f}")
+ground = st.tuples(coords, coords).map(lambda v: f"({v[0]},0,{v[1]})")
+durations = st.floats(0.3, 30, allow_nan=False).map(lambda x: f"{x:.2f}")
+plausible = st.one_of(
+    st.builds(lambda f, t, d, foot: f"walk {f}to{t} during {d}{foot}",
+              st.one_of(st.just(""), ground.map(lambda v: f"from{v} ")), ground, durations,
+              st.sampled_from(["", " leftfirst", " rightfirst"])),
+    st.builds(lambda t, d: f"walk to{t} until {d}", ground, durations),
+    st.builds(lambda v: f"turn.to{v}", ground),
+    st.builds(lambda v, d: f"turn.to{v} during {d}", ground, durations),
+    st.builds(lambda d: f"wait {d}", durations))
+lines = st.one_of(plausible, plausible, plausible, lines)
+
+MARKERS = {"cue": 1.0, "b1": 0.9, "b2": 1.5, "b3": 2.2, "b4": 2.8}
+STRIPS = {"vo": (2.0, 9.0)}
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(lines, min_size=1, max_size=6))
+def test_script_text_plans_or_raises_a_located_script_error(script_lines):
+    from walkscript_addon.core.errors import ScriptError
+    from walkscript_addon.core.script import parse
+    text = "\n".join(script_lines)
+    fig = Figure()
+    try:
+        plan = plan_footsteps(resolve(parse(text), fig, MARKERS, STRIPS), fig)
+    except ScriptError as e:
+        rows = text.split("\n")
+        assert 1 <= e.line <= len(rows)
+        assert 1 <= e.col <= len(rows[e.line - 1]) + 1
+        return
+    assert plan_violations(plan) == []
