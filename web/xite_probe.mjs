@@ -221,8 +221,7 @@ async function main() {
         };
         for (const n of scene.rootNodes) visit(n, ident());
         // Rendered matrices (X3D HAnimJoint only): what the last display traversal used.
-        const layer = Browser.getActiveLayer();
-        const cam = layer.getCameraSpaceMatrix();
+        const cam = Browser.getActiveViewpoint().getCameraSpaceMatrix();
         for (const name of want) {
           const node = scene.getNamedNode(name);
           const inner = node.getValue();
