@@ -462,3 +462,33 @@ def test_plan_json_rejects_bad_input(seed):
         footprints_from_json({"format": "other"})
     with pytest.raises(ValueError, match="unsupported plan version 7"):
         footprints_from_json({"format": "walkscript-plan", "version": 7})
+
+
+def test_zero_length_walk_with_a_turn_steps_on_the_spot():
+    plan = plan_of("walk from(1,0,1) to(1,0,1) during 2.5\nturn.to(-1,0,0)")
+    assert plan_violations(plan) == []
+    placed = [f for f in plan.footprints if f.command == 0]
+    assert len(placed) == 3 and all(f.speed == 0.0 for f in placed)   # 45, 90, close
+    w = plan.figure.step_width
+    assert all(math.dist(f.position, (1, 0, 1)) == pytest.approx(w / 2) for f in placed)
+
+
+def test_a_short_walk_too_quick_for_any_cadence():
+    with pytest.raises(ScriptError) as info:
+        plan_of("walk from(0,0,0) to(0.3,0,0) during 0.9")
+    e = info.value
+    assert e.message.startswith("walk of 0.30 m needs between 1.26 s and 8.74 s; got 0.9 s: "
+                                "its steps would take ")
+    assert "quicker than walking allows (a steady step takes at least 0.440 s)" in e.message
+
+
+def test_beats_with_a_start_turn():
+    text = "walk from(0,0,0) to(3,0,0) during 4\nwalk to(3,0,3) at 5 during 5"
+    plain = plan_of(text)
+    beats = [f.t_land for f in plain.footprints if f.command == 1][:-1]
+    markers = {f"b{i}": t for i, t in enumerate(beats)}
+    plan = plan_of(text + ' steps on markers("b*")', markers=markers)
+    assert plan_violations(plan) == []
+    second = [f for f in plan.footprints if f.command == 1]
+    assert second[0].speed == 0.0 and second[1].speed == 0.0       # 90 deg on the spot first
+    assert [f.t_land for f in second[:-1]] == beats
