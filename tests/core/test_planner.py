@@ -492,3 +492,12 @@ def test_beats_with_a_start_turn():
     second = [f for f in plan.footprints if f.command == 1]
     assert second[0].speed == 0.0 and second[1].speed == 0.0       # 90 deg on the spot first
     assert [f.t_land for f in second[:-1]] == beats
+
+
+@pytest.mark.parametrize("foot, sign", [("left", 1.0), ("right", -1.0)])
+def test_an_about_face_turns_toward_the_first_foot(foot, sign):
+    plan = plan_of(f"turn.to(0,0,-1) during 3 {foot}first")
+    first = [f for f in plan.footprints if f.command == 0][0]
+    # heading 0 (+Z) turning left (heading up) points the first footprint toward +X
+    assert math.atan2(first.direction[0], first.direction[2]) == pytest.approx(sign * math.pi / 4)
+    assert plan_violations(plan) == []

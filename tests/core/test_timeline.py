@@ -272,3 +272,10 @@ def test_hand_built_beats_and_loc_fallbacks():
     assert (e.line, e.col) == (1, 1) and 'known markers: "x"' in e.message
     t = resolve(s, markers={"b1": 1.0, "b0": 0.5, "b9": 3.0})
     assert t.commands[0].beat_times == (0.5, 1.0)      # strictly inside (0, 3)
+
+
+def test_a_turn_without_its_own_foot_opens_with_the_inside_foot():
+    t = tl("turn.to(1,0,0) during 2\nturn.to(0,0,1) during 2\nturn.to(0,0,-1) during 3\n"
+           "turn.to(1,0,0) during 2 rightfirst", default_first_foot="right")
+    # facing +Z the figure's left is +X: turning toward +X is a left turn
+    assert [c.first_foot for c in t.commands] == ["left", "right", "left", "right"]

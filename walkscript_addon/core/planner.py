@@ -80,6 +80,9 @@ increments of at most 45 deg:
 - end turn (end facing differs from the walking direction by D1): the arrival footprint
   carries the first increment, then ceil(|D1|/45)-1 steps on the spot; the closing foot
   joins it facing the end direction (a 180 deg end facing takes 3 steps on the spot);
+- a turn of exactly 180 deg (on the spot) turns toward the side of the first moving foot;
+  a standalone turn without its own first foot steps first with the foot on the side it
+  turns to (an open step, see timeline.resolve);
 - a standalone turn (or a zero-length walk that changes facing) steps on the spot:
   m = ceil(|D|/45) turning steps plus the closing step, more steps if a step would take
   longer than the slowest steady step (0.672/sqrt(VR_MIN) s), all of equal time; a step
@@ -402,7 +405,7 @@ def _walk_steps(tc: TimedCommand, figure: Figure) -> _Steps:
     th_d = math.atan2(d[0], d[2])
     th0 = heading_of(tc.start_facing)
     th1 = heading_of(tc.end_facing)
-    d0 = wrap_angle(th_d - th0)
+    d0 = _about_face(wrap_angle(th_d - th0), tc.first_foot)
     d1 = wrap_angle(th1 - th_d)
     T = tc.end - tc.start
     if tc.beat_times is not None:
@@ -515,11 +518,18 @@ def _beat_steps(tc, figure, L, d, th_d, th0, d0, d1, A, B) -> _Steps:
                           speed, A, B, d, th_d, th0, d0, d1)
 
 
+def _about_face(delta: float, first_foot: str) -> float:
+    """A turn of exactly 180 deg goes toward the first foot's side (left = +, heading up)."""
+    if abs(delta) >= math.pi - 1e-9:
+        return math.pi if first_foot == "left" else -math.pi
+    return delta
+
+
 def _turn_steps(tc: TimedCommand, figure: Figure) -> _Steps:
     p = figure.hip_height
     th0 = heading_of(tc.start_facing)
     th1 = heading_of(tc.end_facing)
-    delta = wrap_angle(th1 - th0)
+    delta = _about_face(wrap_angle(th1 - th0), tc.first_foot)
     T = tc.end - tc.start
     t_fast, t_slow = step_time_range(p)
     m_min = max(1, math.ceil(abs(delta) / TURN_LIMIT - 1e-9))

@@ -22,7 +22,8 @@ Rules (``resolve``):
   then turn) and ends facing its ``turn.to`` direction, by default its walking
   direction. A walk of zero length is a turn on the spot if it changes the facing,
   otherwise an error.
-- First foot: the command's own ``leftfirst``/``rightfirst``, else ``default_first_foot``.
+- First foot: the command's own ``leftfirst``/``rightfirst``, else ``default_first_foot``
+  for walks and, for a standalone turn, the foot on the side it turns to (an open step).
 - ``steps on markers("glob")``: ``beat_times`` are the sorted times of the matching
   markers strictly inside the command's span; none matching is an error.
 """
@@ -341,6 +342,11 @@ def resolve(script: Script, figure: Figure = Figure(), markers: Markers | None =
             pos, facing, pos_line = end_pos, end_facing, line
         elif isinstance(cmd, Turn):
             end_facing = _check_facing(cmd.facing, loc_of(cmd.loc_facing, cmd.loc))
+            if cmd.first_foot is None:
+                # an open step: the foot on the side the figure turns to moves first
+                # (heading increasing = turning left; an about-face turns left)
+                turn = wrap_angle(heading_of(end_facing) - heading_of(facing))
+                first_foot = "left" if turn > 0 else "right"
             if _angle_between(facing, end_facing) <= FACING_TOLERANCE:
                 raise ScriptError(f"this turn does not turn: the figure already faces "
                                   f"{fmt_vec(facing)}; use 'wait' to stand still",
