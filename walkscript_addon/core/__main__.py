@@ -160,7 +160,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--markers", help='markers as JSON {"name": seconds} or a .json file')
     p.add_argument("--strips", help='strips as JSON {"name": [start, end]} or a .json file')
     p.add_argument("--first-foot", choices=("left", "right"), default="right",
-                   help="foot that moves first when a command does not say (default right)")
+                   help="foot that moves first when a walk does not say (default right); a turn "
+                        "without its own foot opens with the foot on its turning side")
     p.add_argument("-o", "--output", help="write to this file instead of standard output")
     args = parser.parse_args(argv)
     if args.command == "plan":
