@@ -45,12 +45,14 @@ foot in single support, the convex hull of both feet in double support.
    The CoM's speed profile is the plan's (rise, hold, fall) because the footprints are.
    Support polygon: where the solution's ZMP still leaves the support polygon (the
    reference asks more than the feet can give, e.g. when a walk starts briskly from
-   rest), the ZMP at those nodes is pinned to a point ``CORRECTION_MARGIN`` inside the
-   polygon as further equality constraints and the problem is solved again (an active
-   set, usually 2-4 rounds near starts and stops); the pendulum then takes the needed
-   push from where the polygon has room. A plan that no pendulum can walk (a long first
-   stride right after a short weight shift) keeps the best solution found; its ZMP then
-   leaves the feet where the plan is infeasible (``support_distance`` shows where).
+   rest), a window reaching ``SUPPORT_WINDOW`` s around the violation is solved again
+   with the ZMP at every node *constrained* to its polygon (a convex QP: the same cost,
+   the window's edge coefficients pinned so the CoM stays C2, solved by ADMM whose
+   linear step is the same band solve); the pendulum then takes the needed push from
+   where the feet have room (further back on the heels, earlier in the weight shift).
+   A plan that no pendulum can walk (a long first stride right after a short weight
+   shift) keeps ADMM's compromise; its ZMP then leaves the feet where the plan is
+   infeasible, and ``support_distance`` shows where.
 3. x(t) is a uniform cubic B-spline on the segment's grid (spacing dt, adjusted so an
    integer number of steps ends exactly at t1), i.e. a C2 piecewise cubic with
    piecewise-constant jerk. Position, velocity, acceleration and the ZMP at the grid
@@ -63,9 +65,8 @@ foot in single support, the convex hull of both feet in double support.
    homogeneous solutions lambda^k of the stencil's characteristic polynomial (three
    decaying from each end), whose weights follow from the six truncated boundary rows;
    one step of iterative refinement brings the residual to rounding level. Short
-   segments use a dense solve. The pinned ZMP nodes enter through a Schur complement
-   whose columns T^-1 u_k decay away from node k and are solved on local windows. A
-   600 s walk (60,000 samples) takes tens of milliseconds.
+   systems use a dense solve. A 600 s walk (60,000 samples) takes tens of milliseconds;
+   the support-constrained windows add a few tens per start and stop.
 4. ``ComTrajectory.sample`` interpolates with cubic Hermite polynomials from the node
    positions and velocities. Since the solution is itself a cubic on every grid interval
    this reproduces it exactly, at any frame rate. Before the start and after the end the
@@ -110,11 +111,14 @@ ZMP_ROLL_START_FROM_REST = -0.15   # the first stance after standing starts at t
 ZMP_ROLL_END_TO_REST = 0.45        # the last stance before standing
 APA_BACK = 0.15            # gait initiation: ZMP shifts this far (x foot length) behind the feet
 APA_TOWARD_SWING = 0.3     # ... and this fraction of the way toward the foot about to swing
-CORRECTION_MARGIN = 0.004  # m: corrected reference aims this far inside the polygon
-CORRECTION_TOLERANCE = 0.001   # m: stop correcting once the ZMP is this close to inside
-MAX_CORRECTIONS = 12
+CORRECTION_TOLERANCE = 0.001   # m: a ZMP this close to its support polygon counts as inside
+SUPPORT_WINDOW = 1.5       # s: a support-constrained window reaches this far past a violation
+ADMM_RHO = 50.0            # ADMM penalty (relative to the ZMP tracking weight)
+ADMM_RELAX = 1.6           # ADMM over-relaxation
+ADMM_ITERATIONS = 300
+ADMM_STALL = 40            # stop when the worst violation fell < 10 % over this many iterations
 MIN_DT, MAX_DT = 1e-3, 0.05
-_DENSE_BELOW = 400         # segments with fewer unknowns are solved densely
+_DENSE_BELOW = 64          # systems with fewer unknowns are solved densely
 _TIME_EPS = 1e-9
 
 
@@ -133,7 +137,7 @@ class ComTrajectory:
     acceleration: Optional[np.ndarray] = None   # (n, 3) x'' at the nodes (y = 0)
     rest_spans: Tuple[Tuple[float, float], ...] = ()   # (t0, t1) where the CoM stands still
     segments: Tuple[Tuple[float, float], ...] = ()     # (t0, t1) of each least-squares solve
-    zmp_pins: int = 0          # nodes whose ZMP had to be pinned inside the support polygon
+    constrained_nodes: int = 0  # nodes re-solved with the ZMP constrained to the support polygon
 
     # -- sampling -----------------------------------------------------------------------
     def _locate(self, times) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -361,6 +365,22 @@ class _Polygons:
         self.e = np.roll(self.a, -1, axis=1) - self.a
         self.el2 = np.maximum(np.sum(self.e * self.e, axis=2), 1e-30)
 
+    @classmethod
+    def subset(cls, full: "_Polygons", ka: int, kb: int) -> "_Polygons":
+        """The polygons of nodes ka..kb, re-indexed from 0."""
+        out = cls.__new__(cls)
+        keep = (full.index >= ka) & (full.index <= kb)
+        out.index = full.index[keep] - ka
+        out.a, out.e, out.el2 = full.a[keep], full.e[keep], full.el2[keep]
+        return out
+
+    def project(self, p: np.ndarray) -> np.ndarray:
+        """Each node point moved to the nearest point of its polygon (unchanged inside)."""
+        out = p.copy()
+        where, near, _ = self.closest(p)
+        out[where] = near
+        return out
+
     def closest(self, p: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """For node points p (n, 2): indices of the nodes outside their polygon, the
         nearest polygon points there and the distances."""
@@ -562,22 +582,24 @@ def _operator_rows(dt: float, n_nodes: int, kz: float):
     return zmp, jerk
 
 
-def _stencil(dt: float, kz: float, rho: float) -> np.ndarray:
+def _stencil(dt: float, kz: float, rho: float, w_zmp: float = 1.0) -> np.ndarray:
     """t[-3..3] of the normal matrix's interior rows (weights per unit time x dt)."""
     zmp, jerk = _operator_rows(dt, 0, kz)
     t = np.zeros(7)
-    for op, w in ((zmp, dt), (jerk, rho * dt)):
+    for op, w in ((zmp, w_zmp * dt), (jerk, rho * dt)):
         full = np.convolve(op, op[::-1]) * w
         c = len(full) // 2
         t[3 - c:3 + c + 1] += full
     return t
 
 
-def _normal_rhs(r: np.ndarray, dt: float, kz: float, pin0: np.ndarray, pin1: np.ndarray
-                ) -> np.ndarray:
+def _normal_rhs(r: np.ndarray, dt: float, kz: float, pin0: np.ndarray, pin1: np.ndarray,
+                w_zmp: float = 1.0) -> np.ndarray:
     """Right-hand side of the reduced (pinned ends eliminated) normal equations.
 
-    r: (N+1, d) reference ZMP at the nodes. Unknowns are c[3..N-1] (N-3 of them)."""
+    r: (N+1, d) reference ZMP at the nodes; pin0, pin1: the three pinned coefficients at
+    each end, (3, d) or one value (d,) for all three (a rest state). Unknowns are
+    c[3..N-1] (N-3 of them)."""
     n_nodes = len(r)
     N = n_nodes - 1
     zmp, jerk = _operator_rows(dt, n_nodes, kz)
@@ -588,7 +610,7 @@ def _normal_rhs(r: np.ndarray, dt: float, kz: float, pin0: np.ndarray, pin1: np.
     b = np.zeros((n, r.shape[1]))
     # ZMP rows: residual target r_k - (known part); contribute op^T * (target) to b.
     known_zmp = (zmp[0] * c_known[0:N + 1] + zmp[1] * c_known[1:N + 2] + zmp[2] * c_known[2:N + 3])
-    tgt = (r - known_zmp) * dt
+    tgt = (r - known_zmp) * (w_zmp * dt)
     for j in range(3):
         b[j:j + N + 1] += zmp[j] * tgt
     known_jerk = sum(jerk[j] * c_known[j:j + N] for j in range(4))
@@ -624,6 +646,7 @@ class _ToeplitzBandSolver:
                 idx = np.arange(max(0, -d), min(m, m - d))
                 T[idx, idx + d] = t[p + d]
             self.T = T
+            self.T_inv = None
             return
         roots = np.roots(self.t[::-1])
         roots = self._polish(roots)
@@ -697,6 +720,11 @@ class _ToeplitzBandSolver:
 
     def _solve_once(self, g: np.ndarray) -> np.ndarray:
         if self.dense:
+            if g.shape[1] > 8 or self.__dict__.get("_uses", 0) >= 2:
+                if self.T_inv is None:          # solved again and again: keep the inverse
+                    self.T_inv = np.linalg.inv(self.T)
+                return self.T_inv @ g
+            self._uses = self.__dict__.get("_uses", 0) + 1
             return np.linalg.solve(self.T, g)
         p, m, L = self.p, self.m, self.L
         gp = np.zeros((g.shape[1], L))             # one right-hand side per row: FFTs run
@@ -735,149 +763,110 @@ def _fast_length(n: int) -> int:
     return best
 
 
+def _spline_nodes(c: np.ndarray, dt: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Node positions, velocities and accelerations of the cubic B-spline coefficients c."""
+    x = (c[:-2] + 4.0 * c[1:-1] + c[2:]) / 6.0
+    v = (c[2:] - c[:-2]) / (2.0 * dt)
+    a = (c[:-2] - 2.0 * c[1:-1] + c[2:]) / dt ** 2
+    return x, v, a
+
+
 def _solve_segment(plan: FootprintPlan, t0: float, t1: float, kt: np.ndarray, kp: np.ndarray,
                    m0: np.ndarray, m1: np.ndarray, kz: float, dt_nominal: float):
     """CoM nodes of one segment between rest states: times, x, v, a (each (N+1, 2)), the
-    reference ZMP at the nodes and the number of ZMP nodes pinned inside the polygon."""
+    reference ZMP at the nodes and the number of nodes in support-polygon windows."""
     N = max(6, int(round((t1 - t0) / dt_nominal)))
     dt = (t1 - t0) / N
     times = t0 + dt * np.arange(N + 1)
     times[-1] = t1
     origin = m0
-    r0 = _interp(kt, kp, times) - origin
+    r = _interp(kt, kp, times) - origin
     pin0, pin1 = m0 - origin, m1 - origin
     solver = _ToeplitzBandSolver(_stencil(dt, kz, JERK_WEIGHT), N - 3)
+    c = np.vstack([np.repeat(pin0[None], 3, axis=0),
+                   solver.solve(_normal_rhs(r, dt, kz, pin0, pin1)),
+                   np.repeat(pin1[None], 3, axis=0)])
     polygons = _Polygons(plan, times, origin)
-    zmp_op, _ = _operator_rows(dt, N + 1, kz)
-    m = N - 3                               # free coefficients c[3..N-1]
-    y_free = solver.solve(_normal_rhs(r0, dt, kz, pin0, pin1))
-    full = np.vstack([np.repeat(pin0[None], 3, axis=0), np.zeros((m, 2)),
-                      np.repeat(pin1[None], 3, axis=0)])
-
-    def nodes(y):
-        c = full.copy()
-        c[3:N] = y
-        x = (c[:-2] + 4.0 * c[1:-1] + c[2:]) / 6.0
-        a = (c[:-2] - 2.0 * c[1:-1] + c[2:]) / dt ** 2
-        return c, x, a
-
-    # Support-polygon enforcement (an active set of pinned ZMP samples): where the
-    # pendulum's ZMP leaves the support polygon - the reference asks for more than the
-    # feet can give, typically when starting from rest or stopping - the ZMP at that node
-    # is pinned to the nearest point CORRECTION_MARGIN inside the polygon, as an extra
-    # equality constraint, and the problem is solved again; the least-squares solve then
-    # takes the needed deviation from where the polygon has room (e.g. further back on
-    # the first stance heel). The constraints enter through a Schur complement whose
-    # columns T^-1 u_k are local (computed on windows around the pinned nodes).
-    pins = _ZmpPins(solver, zmp_op, full, N)
-    y = y_free
-    best = None
-    rounds = worse = 0
-    while True:
-        c, x, a = nodes(y)
-        p = x - kz * a
-        where, near, dist = polygons.closest(p)
-        worst = float(dist.max()) if len(dist) else 0.0
-        score = float(dist.sum())
-        if best is None or score < best[0]:
-            best, worse = (score, y), 0
-        else:
-            worse += 1                      # a plan the feet cannot carry: keep the best
-        if worst <= CORRECTION_TOLERANCE or rounds >= MAX_CORRECTIONS or worse >= 2:
-            break
-        out = dist > CORRECTION_TOLERANCE
-        new = {}
-        for k, q, d in zip(where[out], near[out], dist[out]):
-            if 1 <= k <= N - 1:             # nodes 0 and N are the pinned rest states
-                new[int(k)] = q + (q - p[k]) * (CORRECTION_MARGIN / d)
-        pins.add(new)
-        y = pins.apply(y_free)
-        rounds += 1
-    y = best[1]
-    c, x, a = nodes(y)
-    v = (c[2:] - c[:-2]) / (2.0 * dt)
+    in_windows = _enforce_support(c, r, polygons, dt, kz, N)
+    x, v, a = _spline_nodes(c, dt)
     x = x + origin
     x[0], x[-1] = m0, m1
     v[0] = v[-1] = a[0] = a[-1] = 0.0
-    return times, x, v, a, r0 + origin, len(pins.targets)
+    return times, x, v, a, r + origin, in_windows
 
 
-class _ZmpPins:
-    """Equality constraints ZMP(node k) = q_k added to the segment's least-squares problem.
+def _enforce_support(c: np.ndarray, r: np.ndarray, polygons: "_Polygons", dt: float,
+                     kz: float, N: int) -> int:
+    """Where the solution's ZMP leaves the support polygon, re-solve a window around the
+    violation with the ZMP constrained to the polygons (in place on the coefficients c).
 
-    With y_free = T^-1 g the unconstrained solution, the constrained one is
-    y = y_free - Z (U^T Z)^-1 (U^T y_free - q), Z = T^-1 U, where column k of U is node k's
-    ZMP row restricted to the free coefficients. T^-1 decays like |lambda|^distance, so
-    each column of Z is solved on a window of +-solver.pad samples around its node (the
-    window's edge is invisible there); columns are cached as pins are added."""
+    The window's problem is the segment's (same cost) with the three coefficients at each
+    window edge pinned to their current values (so the CoM stays C2 there) and the ZMP
+    at every node constrained to its support polygon: a convex QP, solved by ADMM whose
+    c-step is the same band-Toeplitz solve with the ZMP weight raised by ADMM_RHO and
+    whose z-step projects onto the polygons. A window that cannot be made to fit is
+    widened (up to the whole segment); a plan that no pendulum can walk keeps ADMM's
+    compromise. Returns the number of nodes in windows."""
+    zmp_op, _ = _operator_rows(dt, N + 1, kz)
+    reach = max(8, int(round(SUPPORT_WINDOW / dt)))
+    done = np.zeros(N + 1, dtype=bool)
+    for _ in range(4):
+        x, _, a = _spline_nodes(c, dt)
+        where, _, dist = polygons.closest(x - kz * a)
+        bad = where[dist > CORRECTION_TOLERANCE]
+        if not len(bad):
+            break
+        # clusters of violating nodes; one window per cluster
+        cuts = np.flatnonzero(np.diff(bad) > reach) + 1
+        for cluster in np.split(bad, cuts):
+            grow = reach * (2 if done[cluster].any() else 1)
+            ka = max(0, int(cluster[0]) - grow)
+            kb = min(N, int(cluster[-1]) + grow)
+            _admm_window(c, r, polygons, dt, kz, ka, kb, zmp_op)
+            done[ka:kb + 1] = True
+    return int(done.sum())
 
-    def __init__(self, solver: "_ToeplitzBandSolver", zmp_op: np.ndarray, full: np.ndarray,
-                 N: int):
-        self.solver, self.zmp_op, self.full, self.N = solver, zmp_op, full, N
-        self.targets: dict = {}
-        self.U: dict = {}
-        self.blocks: list = []      # (window start, T^-1 U columns on the window, node ids)
 
-    def _u(self, k: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Free-coefficient indices, their weights and the known part of node k's ZMP."""
-        ci = np.arange(k, k + 3)
-        free = (ci >= 3) & (ci <= self.N - 1)
-        known = sum(self.zmp_op[j] * self.full[ci[j]] for j in range(3) if not free[j])
-        return ci[free] - 3, self.zmp_op[free], np.asarray(known, dtype=float)
+def _admm_window(c: np.ndarray, r: np.ndarray, polygons: "_Polygons", dt: float, kz: float,
+                 ka: int, kb: int, zmp_op: np.ndarray) -> None:
+    """ADMM on nodes ka..kb (coefficients c[ka+3 .. kb-1] free), in place."""
+    Nw = kb - ka
+    if Nw < 7:
+        return
+    rho = ADMM_RHO
+    solver = _ToeplitzBandSolver(_stencil(dt, kz, JERK_WEIGHT, 1.0 + rho), Nw - 3)
+    pin0, pin1 = c[ka:ka + 3].copy(), c[kb:kb + 3].copy()
+    rw = r[ka:kb + 1]
+    sub = _Polygons.subset(polygons, ka, kb)
+    cw = c[ka:kb + 3].copy()
 
-    def add(self, pins: dict) -> None:
-        self.targets.update(pins)
-        new = sorted(k for k in pins if k not in self.U)
-        if not new:
-            return
-        solver, m = self.solver, self.solver.m
-        W = m if solver.dense else solver.pad
-        cols = np.array([k - 3 for k in new])
-        start = 0
-        while start < len(new):
-            stop = start + 1
-            while stop < len(new) and cols[stop] - cols[stop - 1] <= W:
-                stop += 1
-            lo = max(0, int(cols[start]) - W)
-            hi = min(m, int(cols[stop - 1]) + 3 + W)
-            # window sizes rounded up so that later rounds reuse the same solvers
-            hi = min(m, lo + -(-(hi - lo) // 512) * 512)
-            if solver.dense or hi - lo >= m:
-                lo, hi, local = 0, m, solver
-            else:
-                local = solver.window(hi - lo)
-            keys = new[start:stop]
-            rhs = np.zeros((hi - lo, len(keys)))
-            for j, k in enumerate(keys):
-                idx, w, _ = self._u(k)
-                rhs[idx - lo, j] = w
-                self.U[k] = (idx, w)
-            self.blocks.append((lo, local.solve(rhs), keys))
-            start = stop
+    def zmp_of(coef):
+        return zmp_op[0] * coef[:-2] + zmp_op[1] * coef[1:-1] + zmp_op[2] * coef[2:]
 
-    def apply(self, y_free: np.ndarray) -> np.ndarray:
-        ks = sorted(self.targets)
-        pos = {k: i for i, k in enumerate(ks)}
-        n_s = len(ks)
-        idx = np.zeros((n_s, 3), dtype=np.int64)       # node k's free indices, padded
-        w = np.zeros((n_s, 3))
-        for i, k in enumerate(ks):
-            ii, ww = self.U[k]
-            idx[i, :len(ii)] = ii
-            w[i, :len(ww)] = ww
-        Uy = np.einsum("ij,ijd->id", w, y_free[idx])
-        q = np.array([self.targets[k] - self._u(k)[2] for k in ks])
-        S = np.zeros((n_s, n_s))
-        for lo, Z, keys in self.blocks:        # S = U^T Z, one block of columns at a time
-            loc = idx - lo
-            ok = (loc >= 0) & (loc < len(Z))
-            rows = Z[np.clip(loc, 0, len(Z) - 1)]              # (n_s, 3, block)
-            S[:, [pos[k] for k in keys]] = np.einsum("ij,ijb->ib", w * ok, rows)
-        lam = np.linalg.solve(S, Uy - q)
-        y = y_free.copy()
-        for lo, Z, keys in self.blocks:
-            y[lo:lo + len(Z)] -= Z @ lam[[pos[k] for k in keys]]
-        return y
+    p = zmp_of(cw)
+    z = sub.project(p)
+    u = np.zeros_like(p)
+    history = []
+    for it in range(ADMM_ITERATIONS):
+        target = (rw + rho * (z - u)) / (1.0 + rho)
+        cw[3:Nw] = solver._solve_once(_normal_rhs(target, dt, kz, pin0, pin1, 1.0 + rho))
+        p = zmp_of(cw)
+        ph = ADMM_RELAX * p + (1.0 - ADMM_RELAX) * z       # over-relaxation
+        z_new = sub.project(ph + u)
+        u = u + ph - z_new
+        dual = np.max(np.abs(z_new - z))
+        z = z_new
+        if it % 5:
+            continue
+        _, _, dist = sub.closest(p)
+        worst = float(dist.max()) if len(dist) else 0.0
+        if worst <= 0.5 * CORRECTION_TOLERANCE and dual <= CORRECTION_TOLERANCE:
+            break
+        history.append(worst)
+        k = ADMM_STALL // 5
+        if len(history) > k and worst > 0.9 * history[-1 - k]:
+            break               # no longer improving: the plan asks more than the feet give
+    c[ka + 3:kb] = cw[3:Nw]
 
 
 # ---------------------------------------------------------------------------------------
@@ -911,7 +900,7 @@ def com_trajectory(plan: FootprintPlan, dt: float = 0.01) -> ComTrajectory:
 
     parts_t, parts_x, parts_v, parts_a, parts_r = [], [], [], [], []
     segments = []
-    pinned = 0
+    constrained = 0
 
     def rest(t0, t1, mid):
         n = max(2, int(round((t1 - t0) / dt)) + 1)
@@ -927,7 +916,7 @@ def com_trajectory(plan: FootprintPlan, dt: float = 0.01) -> ComTrajectory:
             rest(r0, r1, mid)
         if k + 1 < len(merged):
             s0, s1 = r1, merged[k + 1][0]
-            times, x, v, a, r, n_pins = _solve_segment(plan, s0, s1, kt, kp, mid, merged[k + 1][2],
+            times, x, v, a, r, n_window = _solve_segment(plan, s0, s1, kt, kp, mid, merged[k + 1][2],
                                                   kz, dt)
             parts_t.append(times)
             parts_x.append(x)
@@ -935,7 +924,7 @@ def com_trajectory(plan: FootprintPlan, dt: float = 0.01) -> ComTrajectory:
             parts_a.append(a)
             parts_r.append(r)
             segments.append((s0, s1))
-            pinned += n_pins
+            constrained += n_window
     t = np.concatenate(parts_t)
     x = np.concatenate(parts_x)
     v = np.concatenate(parts_v)
@@ -957,4 +946,4 @@ def com_trajectory(plan: FootprintPlan, dt: float = 0.01) -> ComTrajectory:
         times=t, position=lift(x, z_c), velocity=lift(v, 0.0), zmp_reference=lift(r, 0.0),
         zmp=lift(p, 0.0), z_c=z_c, acceleration=lift(a, 0.0),
         rest_spans=tuple((float(s[0]), float(s[1])) for s in merged),
-        segments=tuple(segments), zmp_pins=pinned)
+        segments=tuple(segments), constrained_nodes=constrained)
