@@ -11,8 +11,10 @@ default pose (rigs/README.md: the figure at the origin facing +Z, Y up, left sid
 which is H-Anim's own default pose) the mapping from the rig's FK (core/rig.py) is:
 
     G_j = W_j @ F_j.T                the rotation carrying joint j's rest coordinates to world
-    Q_j = G_parent.T @ G_j           joint j's H-Anim ``rotation`` (for the root: G_root)
-        = F_j @ E_j @ F_j.T          (the joint's local Euler rotation, seen in body axes)
+    Q_j = G_parent.T @ G_j           joint j's H-Anim ``rotation``
+        = F_j @ E_j @ F_j.T          (the joint's local Euler rotation seen in body axes:
+                                      what the writers compute, exact and cheap)
+    Q_root = R(root_rotation)        (times F_root E_root F_root.T if the root had axes)
     T_root = P_root - rest_root      the root joint's ``translation``
 
 and nested H-Anim Transforms reproduce FK exactly: P_j = P_parent + G_parent @ (rest_j -
@@ -31,7 +33,7 @@ from typing import Callable, Sequence, Tuple
 import numpy as np
 
 from .motion import Motion
-from .rig import Rig, forward_kinematics, matrix_to_quat, quat_to_matrix
+from .rig import Rig, euler_matrix, joint_euler_angles, matrix_to_quat, quat_to_matrix
 
 NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
@@ -217,17 +219,16 @@ def build_hanim(motion: Motion, rig: Rig, name: str = "walker") -> HAnimFigure:
     keys = (times - times[0]) / duration
     keys[0], keys[-1] = 0.0, 1.0
 
-    pos, rot = forward_kinematics(rig, motion.root_position, motion.root_rotation, motion.angles)
-    F = rig.frames
-    G = rot @ np.swapaxes(F, -1, -2)[None]                  # (n, J, 3, 3)
-    Q = np.empty_like(G)
-    Q[:, 0] = G[:, 0]
-    par = rig.parents[1:]
-    Q[:, 1:] = np.swapaxes(G[:, par], -1, -2) @ G[:, 1:]
     animated = sorted({0} | set(int(j) for j in rig.axis_joint))
-    quats = continuous_quats(matrix_to_quat(Q[:, animated]))
-    rotations = quat_to_axis_angle(quats)
-    root_translation = pos[:, 0] - rig.rest_positions[0]
+    F = rig.frames
+    ja = joint_euler_angles(rig, motion.angles)               # (n, J, 3)
+    Q = np.empty((n, len(animated), 3, 3))
+    for col, j in enumerate(animated):
+        local = F[j] @ euler_matrix(ja[:, j], rig.euler_orders[j]) @ F[j].T
+        Q[:, col] = quat_to_matrix(motion.root_rotation) @ local if j == 0 else local
+    rotations = quat_to_axis_angle(continuous_quats(matrix_to_quat(Q)))
+    root_path = np.asarray(motion.root_position, dtype=float)
+    root_translation = root_path - rig.rest_positions[0]
 
     segments = []
     for s in rig.segments:
@@ -253,7 +254,7 @@ def build_hanim(motion: Motion, rig: Rig, name: str = "walker") -> HAnimFigure:
             size=np.array([width, FOOTPRINT_THICKNESS, length]), color=COLOR_FOOTPRINT[fp.foot]))
 
     # the region the walk covers, on the ground
-    pts = [pos[:, 0, [0, 2]]] + [np.asarray(fp.position, float)[None, [0, 2]]
+    pts = [root_path[:, [0, 2]]] + [np.asarray(fp.position, float)[None, [0, 2]]
                                  for fp in motion.plan.footprints]
     xz = np.concatenate(pts, axis=0)
     lo, hi = xz.min(axis=0) - 0.6, xz.max(axis=0) + 0.6
