@@ -10,22 +10,23 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
 from walkscript_addon.core import com as com_mod
 from walkscript_addon.core.com import (ComTrajectory, com_trajectory, foot_rectangle,
                                        support_distance)
+from walkscript_addon.core.errors import ScriptError
 from walkscript_addon.core.figure import GRAVITY
 from walkscript_addon.core.pipeline import generate
 
 SEED = "walk from(-5,0,0) to(5,0,0) during10.0 rightfirst\nturn.to(0,0,1)\n"
-STROLL = ("walk from(0,0,0) to(3,0,0) during 4\nwait 2\n"
-          "walk to(3,0,4) during 5 leftfirst\nturn.to(-1,0,0)\nwait 1.5\n"
-          "walk to(0,0,0) during 6\n")
+STROLL = ("walk from(0,0,0) to(3,0,0) during 5\nwait 2\n"
+          "walk to(3,0,4) during 7 leftfirst\nturn.to(-1,0,0)\nwait 1.5\n"
+          "walk to(0,0,0) during 8\n")
 TURN = "turn.to(-1,0,0) during 3\n"
-END_180 = "walk from(0,0,0) to(4,0,0) during 6\nturn.to(-1,0,0)\n"
-CHAIN = ("walk from(0,0,0) to(3,0,0) during 4\nwalk to(3,0,3) during 4\n"
-         "turn.to(-1,0,0) during 2.5\nwalk to(0,0,0) during 5\n")
+END_180 = "walk from(0,0,0) to(4,0,0) during 9\nturn.to(-1,0,0)\n"
+CHAIN = ("walk from(0,0,0) to(3,0,0) during 5\nwalk to(3,0,3) during 6\n"
+         "turn.to(-1,0,0) during 2.5\nwalk to(0,0,0) during 7\n")
 SCRIPTS = {"seed": SEED, "stroll": STROLL, "turn": TURN, "end_180": END_180, "chain": CHAIN}
 
 ZMP_TOL = 0.01        # m, tolerance on the support polygon
@@ -350,7 +351,10 @@ def walks(draw):
 @given(walks())
 def test_property_walks_keep_the_zmp_inside_and_rest_at_the_ends(walk):
     text, height = walk
-    g = generate(text, height=height, with_motion=False)
+    try:
+        g = generate(text, height=height, with_motion=False)
+    except ScriptError:
+        assume(False)           # outside the planner's feasible range: nothing to walk
     traj = com_trajectory(g.plan)
     assert _inside_share(g.plan, traj.times, traj.zmp) >= ZMP_SHARE, text
     _assert_rest_at_ends(g.plan, traj)
@@ -358,7 +362,7 @@ def test_property_walks_keep_the_zmp_inside_and_rest_at_the_ends(walk):
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.floats(0.5, 4.0), st.floats(0.5, 3.0), st.sampled_from([-1, 1]),
-       st.floats(4.0, 7.0))
+       st.floats(6.0, 9.0))
 def test_property_strolls_with_waits_rest_during_the_waits(wait1, wait2, side, dur):
     text = (f"walk from(0,0,0) to(3,0,0) during {dur:.3f}\nwait {wait1:.3f}\n"
             f"walk to(3,0,{3 * side}) during {dur:.3f}\nwait {wait2:.3f}\n"

@@ -1,0 +1,295 @@
+"""Pictures of a walk, written as PNGs (matplotlib, a dev dependency):
+
+1. ``footprints.png``  the footprints seen from above (foot-shaped soles, left blue, right
+   red, numbered) with the CoM path, the pendulum's ZMP and the reference ZMP; the whole
+   walk plus close-ups of the start and the end (the seed paper's figure 1);
+2. ``speed.png``       speed over time: the plan's true step speed (a step per footprint)
+   and the CoM's speed, continuous and averaged per step (the seed's figure 2);
+3. ``joint_angles.png`` hip, knee and ankle flexion over one steady gait cycle against
+   the GAIT.md references (Boulic's control points and the clinical norms); needs the
+   motion builder.
+
+    python scripts/plots.py                       # the seed example
+    python scripts/plots.py --text "walk to(3,0,0) during 4"  [--height 1.7] [--fps 30]
+    python scripts/plots.py --script examples/stroll.walk --out /tmp/plots
+
+Files go to OUT_DIR (``out/plots`` in the repository) unless ``--out`` says otherwise.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+if ROOT not in sys.path:
+    sys.path.insert(0, ROOT)
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.patches import Polygon  # noqa: E402
+
+from walkscript_addon.core.com import ANKLE_FROM_HEEL, com_trajectory  # noqa: E402
+from walkscript_addon.core.pipeline import generate  # noqa: E402
+
+OUT_DIR = os.path.join(ROOT, "out", "plots")
+SEED = "walk from(-5,0,0) to(5,0,0) during10.0 rightfirst\nturn.to(0,0,1)\n"
+COLOURS = {"left": "#2b6cb0", "right": "#c0392b"}
+
+
+# ---------------------------------------------------------------------------------------
+# 1. footprints from above
+# ---------------------------------------------------------------------------------------
+
+def foot_outline(fp, figure, n: int = 24) -> np.ndarray:
+    """A foot-shaped sole outline (k, 2) in (x, z): rounded heel, wider forefoot, rounded
+    toes; the ankle (the footprint point) ANKLE_FROM_HEEL of the length from the heel."""
+    L, W = figure.foot_length, figure.foot_width
+    d = np.array([fp.direction[0], fp.direction[2]], dtype=float)
+    d /= np.linalg.norm(d)
+    side = np.array([-d[1], d[0]])
+    u = np.linspace(0.0, 1.0, n)                   # heel (0) to toe (1)
+    # half-width along the foot: narrow rounded heel, widest at the ball (~0.72)
+    half = 0.5 * W * np.clip(0.62 + 0.5 * np.sin(np.pi * np.clip(u / 0.72, 0, 1) * 0.5), 0, 1)
+    heel = 0.5 * W * 0.62 * np.sqrt(np.clip(1 - ((0.12 - u) / 0.12) ** 2, 0, 1))
+    toe = 0.5 * W * np.sqrt(np.clip(1 - ((u - 0.80) / 0.20) ** 2, 0, 1))
+    half = np.where(u < 0.12, heel, np.where(u > 0.80, toe, half))
+    # the inner edge (toward the other foot) is straighter than the outer one
+    inner = -1.0 if fp.foot == "left" else 1.0
+    along = (u - ANKLE_FROM_HEEL) * L
+    right_edge = np.stack([along, -half * (0.85 if inner < 0 else 1.0)], axis=1)
+    left_edge = np.stack([along, half * (0.85 if inner > 0 else 1.0)], axis=1)[::-1]
+    local = np.vstack([right_edge, left_edge])
+    c = np.array([fp.position[0], fp.position[2]])
+    return c + local[:, :1] * d + local[:, 1:] * side
+
+
+def _draw_feet(ax, plan, numbers: bool = True):
+    for fp in plan.footprints:
+        poly = foot_outline(fp, plan.figure)
+        ax.add_patch(Polygon(poly, closed=True, facecolor=COLOURS[fp.foot], alpha=0.28,
+                             edgecolor=COLOURS[fp.foot], linewidth=0.8))
+        if numbers:
+            c = poly.mean(axis=0)
+            ax.text(c[0], c[1], str(fp.index), ha="center", va="center", fontsize=7,
+                    color=COLOURS[fp.foot], fontweight="bold", clip_on=True)
+
+
+def _draw_paths(ax, traj):
+    ax.plot(traj.zmp_reference[:, 0], traj.zmp_reference[:, 2], color="0.55", lw=0.8,
+            ls="--", label="reference ZMP")
+    ax.plot(traj.zmp[:, 0], traj.zmp[:, 2], color="black", lw=0.7, label="ZMP (pendulum)")
+    ax.plot(traj.position[:, 0], traj.position[:, 2], color="#2f855a", lw=1.6, label="CoM")
+
+
+def _frame(ax, fps, pad: float = 0.25):
+    px = np.array([f.position[0] for f in fps])
+    pz = np.array([f.position[2] for f in fps])
+    ax.set_xlim(px.min() - pad, px.max() + pad)
+    ax.set_ylim(pz.max() + pad, pz.min() - pad)       # +Z (toward the viewer) points down
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("z (m)")
+
+
+def plot_footprints(plan, traj, path: str, title: str) -> None:
+    order = sorted(plan.footprints, key=lambda f: f.t_strike)
+    fig = plt.figure(figsize=(13, 11))
+    grid = fig.add_gridspec(3, 1, height_ratios=[1.0, 1.4, 1.4])
+    top = fig.add_subplot(grid[0])
+    _draw_feet(top, plan, numbers=len(plan.footprints) <= 40)
+    _draw_paths(top, traj)
+    _frame(top, order, 0.35)
+    top.set_title(f"{title}\nseen from above (+z, toward the viewer, points down); "
+                  f"left foot blue, right red, numbered in landing order", fontsize=10)
+    top.legend(loc="upper left", fontsize=8, ncol=3)
+    k = min(6, len(order))
+    for row, (which, fps) in enumerate((("start", order[:k]), ("end", order[-k:])), 1):
+        ax = fig.add_subplot(grid[row])
+        _draw_feet(ax, plan)
+        _draw_paths(ax, traj)
+        _frame(ax, fps)
+        ax.set_title(f"close-up: the {which}", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------------------------------
+# 2. speed over time
+# ---------------------------------------------------------------------------------------
+
+def step_speeds(plan, traj):
+    """(t0, t1, plan step speed, CoM mean speed) per footprint placed by a step: the step
+    spans the previous heel strike (of either foot) to this footprint's strike."""
+    order = sorted(plan.footprints, key=lambda f: f.t_strike)
+    rows = []
+    for prev, fp in zip(order, order[1:]):
+        if fp.command < 0 or fp.t_strike <= prev.t_strike:
+            continue
+        t0, t1 = max(prev.t_strike, plan.timeline.start), fp.t_strike
+        x = traj.sample(np.array([t0, t1]))
+        com_speed = float(np.linalg.norm(x[1, [0, 2]] - x[0, [0, 2]]) / (t1 - t0))
+        rows.append((t0, t1, fp.speed, com_speed))
+    return rows
+
+
+def plot_speed(plan, traj, path: str, title: str) -> None:
+    t = np.linspace(plan.timeline.start, plan.timeline.end, 2001)
+    v = np.linalg.norm(traj.sample_velocity(t)[:, [0, 2]], axis=1)
+    fig, ax = plt.subplots(figsize=(11, 4.5))
+    for a, b in traj.rest_spans:
+        if b > a:
+            ax.axvspan(a, b, color="0.92", lw=0)
+    for c in plan.timeline.commands:
+        if c.kind == "wait":
+            ax.text(0.5 * (c.start + c.end), 0.02, "wait", ha="center", fontsize=8,
+                    color="0.4")
+    rows = step_speeds(plan, traj)
+    for k, (t0, t1, vp, vc) in enumerate(rows):
+        ax.plot([t0, t1], [vp, vp], color="#c05621", lw=2.2,
+                label="plan: true step speed" if k == 0 else None)
+        ax.plot(0.5 * (t0 + t1), vc, "o", color="#2f855a", ms=4,
+                label="CoM: mean speed over the step" if k == 0 else None)
+    ax.plot(t, v, color="#2f855a", lw=1.0, alpha=0.8, label="CoM speed")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("speed (m/s)")
+    ax.set_xlim(plan.timeline.start, plan.timeline.end)
+    ax.set_ylim(0, max(1e-3, v.max(), max((r[2] for r in rows), default=0)) * 1.15)
+    ax.set_title(title)
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------------------------------
+# 3. joint angles over a steady cycle
+# ---------------------------------------------------------------------------------------
+
+def boulic_points(rv: float):
+    """GAIT.md: Boulic et al.'s control points (cycle fraction, degrees); ankle in
+    dorsiflexion-positive degrees, as given there (negative = plantarflexion)."""
+    dc = 1.346 * math.sqrt(rv) / rv
+    ds = 0.752 * dc - 0.143
+    return {
+        "hip": [(0.9, 25.0), (0.5, -15.0), (-0.1 + 1.0, 25.0), (0.0, None)],
+        "knee": [(0.0, 3.0), (0.17, 3.0), (0.4, 3.0), (0.75, 70.0), (1.0, 3.0)],
+        "ankle": [(0.0, -3.0), (0.08, -18.0), (0.5, 8.0), (ds / dc, -20.0), (0.85, -3.0)],
+    }
+
+
+# clinical norms (GAIT.md): (cycle fraction low, high), (degrees low, high), label
+CLINICAL = {
+    "hip": [((0.0, 0.02), (20, 30), "20-30 flexion at heel strike"),
+            ((0.45, 0.55), (-12, -8), "~10 extension near 50 %"),
+            ((0.82, 0.88), (20, 35), "peak flexion ~85 %")],
+    "knee": [((0.12, 0.18), (15, 20), "15-20 in loading"),
+             ((0.60, 0.64), (35, 45), "~40 at toe-off"),
+             ((0.70, 0.75), (60, 70), "peak 60-70 mid-swing")],
+    "ankle": [((0.02, 0.08), (-8, 0), "small plantarflexion after strike"),
+              ((0.42, 0.52), (8, 12), "~10 dorsiflexion late stance"),
+              ((0.62, 0.68), (-25, -15), "peak plantarflexion 15-25")],
+}
+
+
+def plot_joint_angles(gen, path: str, title: str) -> str:
+    from walkscript_addon.core import metrics
+    motion, plan = gen.motion, gen.plan
+    cycles = metrics.steady_cycles(plan)
+    if not cycles:
+        return "no steady gait cycle in this walk"
+    cycle = cycles[len(cycles) // 2]
+    s = "l" if cycle.foot == "left" else "r"
+    ht = 0.491 * plan.figure.height
+    rv = cycle.speed / ht
+    frac = np.linspace(0, 1, 101)
+    curves = {
+        "hip": metrics.axis_curve(motion, f"{s}_hip_flex", cycle),
+        "knee": metrics.axis_curve(motion, f"{s}_knee_flex", cycle),
+        # the rig's 'point foot' is plantarflexion-positive; GAIT.md uses dorsiflexion +
+        "ankle": -metrics.axis_curve(motion, f"{s}_ankle_flex", cycle),
+    }
+    points = boulic_points(rv)
+    fig, axes = plt.subplots(3, 1, figsize=(8, 10), sharex=True)
+    for ax, key in zip(axes, ("hip", "knee", "ankle")):
+        ax.axvspan(cycle.stance_fraction, 1.0, color="0.93", lw=0)
+        ax.plot(frac, curves[key], color="#2b6cb0" if s == "l" else "#c0392b", lw=2,
+                label=f"{key} ({cycle.foot}), this walk")
+        pts = [(f, v) for f, v in points[key] if v is not None]
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], "ks", ms=6, mfc="none",
+                label="Boulic control points")
+        for (f0, f1), (v0, v1), label in CLINICAL[key]:
+            ax.add_patch(plt.Rectangle((f0, v0), f1 - f0, v1 - v0, color="#dd6b20",
+                                       alpha=0.35, lw=0))
+            ax.text(f1 + 0.01, 0.5 * (v0 + v1), label, fontsize=7, va="center",
+                    color="#9c4221")
+        ax.axvline(cycle.stance_fraction, color="0.5", lw=0.8, ls=":")
+        unit = "dorsiflexion +" if key == "ankle" else "flexion +"
+        ax.set_ylabel(f"{key} (deg, {unit})")
+        ax.legend(loc="upper left", fontsize=7)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel(f"gait cycle (heel strike to heel strike), toe-off at "
+                        f"{cycle.stance_fraction:.2f}; swing shaded")
+    axes[0].set_title(f"{title}\nsteady cycle at {cycle.speed:.2f} m/s (RV {rv:.2f}); "
+                      f"orange: clinical norms")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return ""
+
+
+# ---------------------------------------------------------------------------------------
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    src = ap.add_mutually_exclusive_group()
+    src.add_argument("--script", help="a .walk file")
+    src.add_argument("--text", help="script text (\\n for new lines)")
+    ap.add_argument("--height", type=float, default=1.70)
+    ap.add_argument("--fps", type=float, default=30.0)
+    ap.add_argument("--out", default=OUT_DIR)
+    ap.add_argument("--name", default="", help="prefix for the file names")
+    args = ap.parse_args(argv)
+    if args.script:
+        with open(args.script, encoding="utf-8") as fh:
+            text = fh.read()
+    elif args.text:
+        text = args.text.replace("\\n", "\n")
+    else:
+        text = SEED
+    os.makedirs(args.out, exist_ok=True)
+    first = text.strip().splitlines()[0]
+    gen = generate(text, height=args.height, fps=args.fps, with_motion=False)
+    traj = com_trajectory(gen.plan)
+    pre = f"{args.name}_" if args.name else ""
+    written = []
+    p = os.path.join(args.out, f"{pre}footprints.png")
+    plot_footprints(gen.plan, traj, p, f"footprints, CoM and ZMP: {first}")
+    written.append(p)
+    p = os.path.join(args.out, f"{pre}speed.png")
+    plot_speed(gen.plan, traj, p, f"speed: {first}")
+    written.append(p)
+    try:
+        gen = generate(text, height=args.height, fps=args.fps, with_motion=True)
+    except Exception as exc:          # the motion builder is not there or refused this walk
+        print(f"joint angles: no motion ({type(exc).__name__}: {exc})", file=sys.stderr)
+    else:
+        p = os.path.join(args.out, f"{pre}joint_angles.png")
+        why = plot_joint_angles(gen, p, f"joint angles: {first}")
+        if why:
+            print(f"joint angles: {why}", file=sys.stderr)
+        else:
+            written.append(p)
+    for p in written:
+        print(p)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
