@@ -85,6 +85,13 @@ def max_motion(a, b):
     return max(float(np.linalg.norm(a[k] - b[k])) for k in a)
 
 
+def walking_motion(a, b):
+    """How far the walking parts moved between two poses: the root over the ground and
+    both ankles. (The upper body may settle while the figure stands.)"""
+    root = float(np.linalg.norm(a["humanoid_root"][:2] - b["humanoid_root"][:2]))
+    return max([root] + [float(np.linalg.norm(a[k] - b[k])) for k in ANKLES])
+
+
 def walk_footprints(plan):
     return [f for f in plan.footprints if f.command >= 0]
 
@@ -108,11 +115,12 @@ def test_walk_fills_the_narration_strip_at_24_fps(mods, scene, tmp_path):
     last = [f for f in plan.footprints if f.t_lift == walk.end]
     assert sorted(f.foot for f in last) == ["left", "right"]
 
-    # the evaluated figure: standing until frame 48, moving on frame 49, at rest on `to`
-    # from frame 120 (the strip's end) on
+    # the evaluated figure: standing on its first footprints until frame 48, walking on
+    # frame 49, at rest on `to` from frame 120 (the strip's end) on
     rest0 = pose_at(scene, obj, 1)
-    assert max_motion(pose_at(scene, obj, 48), rest0) < 1e-6
-    assert max_motion(pose_at(scene, obj, 49), rest0) > 1e-4
+    for f in (24, 47, 48):
+        assert walking_motion(pose_at(scene, obj, f), rest0) < 1e-5, f
+    assert walking_motion(pose_at(scene, obj, 49), rest0) > 1e-4
     end = pose_at(scene, obj, 120)
     mid = ankle_mid(end)
     assert math.hypot(mid[0] - 1.5, mid[1] - 0.0) < 0.01       # script (1.5,0,0) -> Blender
@@ -139,7 +147,8 @@ def test_walk_fills_the_strip_at_30_and_29_97_fps(mods, scene, tmp_path, fps, ba
     # the strip's frames, not the file's seconds
     assert abs((walk.end - walk.start) - 3.0) <= 1.0 / fps_of(scene)
     rest0 = pose_at(scene, obj, scene.frame_start)
-    assert max_motion(pose_at(scene, obj, s_frame), rest0) < 1e-6
+    assert walking_motion(pose_at(scene, obj, s_frame), rest0) < 1e-5
+    assert walking_motion(pose_at(scene, obj, s_frame + 1), rest0) > 1e-4
     end = pose_at(scene, obj, e_frame)
     mid = ankle_mid(end)
     assert math.hypot(mid[0] - 1.5, mid[1]) < 0.01
@@ -194,7 +203,8 @@ def test_moving_the_strip_and_resyncing_shifts_every_footfall_by_half_a_second(
     # the figure now arrives at the strip's new end, frame 132
     end = pose_at(scene, new_obj, 132)
     assert math.hypot(ankle_mid(end)[0] - 1.5, ankle_mid(end)[1]) < 0.01
-    assert max_motion(pose_at(scene, new_obj, 60), pose_at(scene, new_obj, 1)) < 1e-6
+    assert walking_motion(pose_at(scene, new_obj, 60), pose_at(scene, new_obj, 1)) < 1e-5
+    assert walking_motion(pose_at(scene, new_obj, 61), pose_at(scene, new_obj, 1)) > 1e-4
 
 
 def test_live_sync_follows_a_moved_strip_and_does_nothing_otherwise(mods, scene, tmp_path):
