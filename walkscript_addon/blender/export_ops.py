@@ -1,9 +1,182 @@
-"""Placeholder committed by the lead so registration can list this module; its owner fills it."""
+"""File > Export entries for a generated character's walk.
+
+"WalkScript Humanoid (.wrl)" and "WalkScript Humanoid (.x3d)" write the walk as an
+animated H-Anim humanoid with the core's own writers; "WalkScript Walk (.glb)" and
+"WalkScript Walk (.bvh)" run Blender's bundled glTF / BVH exporters with the settings a
+walk needs (only the character, sampled at every frame of the walk's range). Each
+operator only gathers options and calls one function of ``exports`` (io_anim_bvh's
+pattern), passing ``report``; errors are reported, never raised into the UI, and leave
+no partial file.
+"""
+from __future__ import annotations
+
+import os
+
+import bpy
+from bpy.props import StringProperty
+from bpy_extras.io_utils import ExportHelper
+
+from . import character
+
+def _character_search(self, context, edit_text):
+    scene = context.scene if context is not None else None
+    names = [o.name for o in (character.characters(scene) if scene is not None else [])]
+    return [n for n in names if edit_text.lower() in n.lower()]
+
+
+def _default_character(context):
+    """The active object's character, else the scene's only one, else None (several
+    characters and none active: the user must say which)."""
+    from .exports import ExportError, resolve_character
+    obj = context.active_object
+    if obj is not None:
+        try:
+            return resolve_character(obj)
+        except ExportError:
+            pass
+    chars = character.characters(context.scene)
+    return chars[0] if len(chars) == 1 else None
+
+
+class _WalkExport(ExportHelper):
+    """Shared by the four export operators."""
+    fmt = ""
+
+    character: StringProperty(
+        name="Character", search=_character_search,
+        description="The generated character (its armature) whose walk to export; "
+                    "empty: the active object's character, or the scene's only one")
+
+    def _target(self, context):
+        from .exports import ExportError
+        name = self.character.strip()
+        if name:
+            obj = context.scene.objects.get(name)
+            if obj is None:
+                raise ExportError(f"no object {name!r} in this scene")
+            from .exports import resolve_character
+            return resolve_character(obj)
+        obj = _default_character(context)
+        if obj is None:
+            chars = [o.name for o in character.characters(context.scene)]
+            if chars:
+                raise ExportError(f"{len(chars)} generated characters in this scene "
+                                  f"({', '.join(chars)}): select one, or name it as Character")
+            raise ExportError("no generated WalkScript character in this scene: "
+                              "press Generate Walk in the WalkScript tab first")
+        return obj
+
+    def invoke(self, context, event):
+        from .exports import ExportError
+        try:
+            obj = self._target(context)
+        except ExportError as err:
+            self.report({'ERROR'}, str(err))
+            return {'CANCELLED'}
+        self.character = obj.name
+        if not self.filepath:
+            folder = os.path.dirname(bpy.data.filepath) if bpy.data.filepath else os.getcwd()
+            self.filepath = os.path.join(folder, bpy.path.clean_name(obj.name) + self.filename_ext)
+        context.window_manager.fileselect_add(self)
+        return {'RUNNING_MODAL'}
+
+    def _options(self):
+        return {}
+
+    def execute(self, context):
+        from .exports import EXPORTERS, ExportError
+        try:
+            obj = self._target(context)
+            EXPORTERS[self.fmt](obj, self.filepath, report=self.report, **self._options())
+        except ExportError as err:
+            self.report({'ERROR'}, str(err))
+            return {'CANCELLED'}
+        return {'FINISHED'}
+
+
+class _HAnimExport(_WalkExport):
+    humanoid_name: StringProperty(
+        name="Humanoid Name",
+        description="The H-Anim humanoid's name; it prefixes every DEF name (<name>_<joint>). "
+                    "Empty: the character's name", default="")
+
+    def _options(self):
+        return {"name": self.humanoid_name.strip() or None}
+
+    def execute(self, context):
+        name = self.humanoid_name.strip()
+        if name:
+            from ..core.hanim import check_name
+            try:
+                check_name(name)
+            except ValueError as err:
+                self.report({'ERROR'}, str(err))
+                return {'CANCELLED'}
+        return super().execute(context)
+
+
+class WALKSCRIPT_OT_export_wrl(bpy.types.Operator, _HAnimExport):
+    """Export the generated walk as an animated VRML97 H-Anim 1.1 humanoid"""
+    bl_idname = "walkscript.export_wrl"
+    bl_label = "Export WalkScript Humanoid (.wrl)"
+    bl_options = {'PRESET'}
+    fmt = "wrl"
+    filename_ext = ".wrl"
+    filter_glob: StringProperty(default="*.wrl", options={'HIDDEN'})
+
+
+class WALKSCRIPT_OT_export_x3d(bpy.types.Operator, _HAnimExport):
+    """Export the generated walk as an animated X3D 4 HAnim humanoid"""
+    bl_idname = "walkscript.export_x3d"
+    bl_label = "Export WalkScript Humanoid (.x3d)"
+    bl_options = {'PRESET'}
+    fmt = "x3d"
+    filename_ext = ".x3d"
+    filter_glob: StringProperty(default="*.x3d", options={'HIDDEN'})
+
+
+class WALKSCRIPT_OT_export_glb(bpy.types.Operator, _WalkExport):
+    """Export the generated character and its walk as binary glTF (Blender's glTF exporter:
+    only the character, sampled at every frame of the walk)"""
+    bl_idname = "walkscript.export_glb"
+    bl_label = "Export WalkScript Walk (.glb)"
+    fmt = "glb"
+    filename_ext = ".glb"
+    filter_glob: StringProperty(default="*.glb", options={'HIDDEN'})
+
+
+class WALKSCRIPT_OT_export_bvh(bpy.types.Operator, _WalkExport):
+    """Export the generated walk as BVH motion capture (Blender's BVH exporter over the
+    walk's frame range)"""
+    bl_idname = "walkscript.export_bvh"
+    bl_label = "Export WalkScript Walk (.bvh)"
+    fmt = "bvh"
+    filename_ext = ".bvh"
+    filter_glob: StringProperty(default="*.bvh", options={'HIDDEN'})
+
+
+MENU_TEXT = {
+    WALKSCRIPT_OT_export_wrl: "WalkScript Humanoid (.wrl)",
+    WALKSCRIPT_OT_export_x3d: "WalkScript Humanoid (.x3d)",
+    WALKSCRIPT_OT_export_glb: "WalkScript Walk (.glb)",
+    WALKSCRIPT_OT_export_bvh: "WalkScript Walk (.bvh)",
+}
+
+classes = tuple(MENU_TEXT)
+
+
+def menu_func_export(self, context):
+    for cls, text in MENU_TEXT.items():
+        self.layout.operator(cls.bl_idname, text=text)
 
 
 def register():
-    pass
+    for cls in classes:
+        bpy.utils.register_class(cls)
+    bpy.types.TOPBAR_MT_file_export.append(menu_func_export)
 
 
 def unregister():
-    pass
+    bpy.types.TOPBAR_MT_file_export.remove(menu_func_export)
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

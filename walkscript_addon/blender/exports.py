@@ -1,0 +1,313 @@
+"""Exports of a generated character's walk: VRML97 and X3D through the core's own
+H-Anim writers, glTF (.glb) and BVH through Blender's bundled exporters.
+
+Each ``export_*(obj, filepath)`` takes the character's armature object (a segment mesh
+or footprint of the character works too: it is resolved to its armature), writes one
+file and returns its path. Every failure raises ``ExportError`` with a message a user
+can act on, and leaves no partial file: the file is written under a temporary name in
+the same folder and moved into place with ``os.replace`` only when complete (an
+existing file of that name stays untouched on failure).
+
+What each route carries:
+- .wrl / .x3d: the core's Motion re-run from the inputs stored on the armature (exactly
+  what was keyed): an H-Anim humanoid with segment boxes, one key per frame, the
+  footprints, viewpoints. Script coordinates (Y up), no Blender data involved.
+- .glb: Blender's glTF exporter on the armature and its segment meshes only (no
+  footprints, no other objects), the walk's action sampled at every frame of its range,
+  time 0 = the walk's first frame; glTF is Y up, so glTF coordinates are the script's.
+- .bvh: Blender's BVH exporter over the action's frame range; positions and rotations in
+  the armature's space, Blender's Z-up axes (import with Forward Y, Up Z to get it back
+  unchanged; Blender's own importer does this in the tests).
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+import tempfile
+from contextlib import contextmanager
+from typing import Optional
+
+import bpy
+
+from ..core.hanim import ExportError
+from ..core.rig import load_rig
+from . import character
+
+__all__ = ["ExportError", "resolve_character", "humanoid_name", "walk_frame_range",
+           "export_wrl", "export_x3d", "export_glb", "export_bvh"]
+
+
+# --------------------------------------------------------------------------- helpers
+
+def resolve_character(obj) -> bpy.types.Object:
+    """The generated armature ``obj`` is, or belongs to; ExportError otherwise."""
+    if obj is None:
+        raise ExportError("nothing to export: select a generated WalkScript character "
+                          "(press Generate Walk in the WalkScript tab first)")
+    if obj.type == 'ARMATURE' and character.INPUTS_KEY in obj.keys():
+        return obj
+    owner = character.owner_of(obj)
+    if owner:
+        arm = character.find_armature(owner)
+        if arm is not None and character.INPUTS_KEY in arm.keys():
+            return arm
+    raise ExportError(f"{obj.name!r} is not a generated WalkScript character: select the "
+                      "armature made by Generate Walk (or one of its parts)")
+
+
+def humanoid_name(obj) -> str:
+    """The character's name as an H-Anim humanoid name (it prefixes every DEF name, so
+    it must be an identifier): other characters become '_', a leading digit gets '_'."""
+    name = character.owner_of(obj) or obj.name
+    name = re.sub(r"[^A-Za-z0-9_]", "_", name)
+    if not name or not (name[0].isalpha() or name[0] == "_"):
+        name = "_" + name
+    return name
+
+
+def _generated(obj):
+    try:
+        return character.generated_for(obj)
+    except ExportError:
+        raise
+    except Exception as e:       # stored inputs that no longer generate (edited by hand)
+        raise ExportError(f"cannot re-create the walk of {obj.name!r} from its stored inputs: "
+                          f"{e}") from e
+
+
+def walk_frame_range(obj) -> tuple:
+    """(first, last) whole frames covering the character's keyed walk."""
+    ad = obj.animation_data
+    action = ad.action if ad is not None else None
+    if action is None:
+        raise ExportError(f"{obj.name!r} has no walk action: generate the walk again")
+    first, last = action.frame_range
+    return int(math.floor(first + 1e-6)), int(math.ceil(last - 1e-6))
+
+
+def _check_target(filepath, ext: str) -> str:
+    if not filepath:
+        raise ExportError("no file name given")
+    path = os.path.abspath(bpy.path.abspath(os.fspath(filepath)))
+    if os.path.isdir(path):
+        raise ExportError(f"cannot write {path!r}: it is a folder")
+    folder = os.path.dirname(path)
+    if not os.path.isdir(folder):
+        raise ExportError(f"cannot write {path!r}: the folder {folder!r} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise ExportError(f"cannot write {path!r}: the folder is not writable")
+    return path
+
+
+def _temp_name(path: str, ext: str) -> str:
+    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=ext,
+                               dir=os.path.dirname(path))
+    os.close(fd)
+    return tmp
+
+
+def _publish(tmp: str, path: str) -> None:
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
+    os.replace(tmp, path)
+
+
+def _scene_of(obj):
+    scene = bpy.context.scene
+    if scene is None or scene.objects.get(obj.name) is not obj:
+        raise ExportError(f"{obj.name!r} is not in the current scene "
+                          f"({getattr(scene, 'name', None)!r})")
+    return scene
+
+
+def _ensure_addon(module: str, op) -> None:
+    """Blender's bundled exporters are add-ons; enable one that is off."""
+    try:
+        op.get_rna_type()
+        return
+    except KeyError:
+        pass
+    import addon_utils
+    mod = addon_utils.enable(module, default_set=True)
+    if mod is None:
+        raise ExportError(f"Blender's bundled add-on {module!r} could not be enabled")
+
+
+@contextmanager
+def _quiet_gltf():
+    """The glTF exporter logs every primitive at INFO unless Blender's debug value asks
+    for warnings only (its own log-level option is not usable: a value >= 0 leaves its
+    settings incomplete in 4.5/5.0). Set it for the export, then put it back."""
+    old = bpy.app.debug_value
+    bpy.app.debug_value = 1
+    try:
+        yield
+    finally:
+        bpy.app.debug_value = old
+
+
+def _known_options(op, **options) -> dict:
+    """Only the options this Blender's exporter has (they vary a little between 4.5 and
+    5.x); everything this module relies on exists in both."""
+    known = set(op.get_rna_type().properties.keys())
+    return {k: v for k, v in options.items() if k in known}
+
+
+@contextmanager
+def _export_state(scene, obj, selected, frame_range):
+    """Select exactly ``selected`` with ``obj`` active, set the scene's frame range,
+    object mode; restore all of it afterwards."""
+    view_layer = bpy.context.view_layer
+    old_active = view_layer.objects.active
+    old_sel = [o for o in scene.objects if o.select_get()]
+    old_range = (scene.frame_start, scene.frame_end, scene.frame_current)
+    if old_active is not None and old_active.mode != 'OBJECT':
+        bpy.ops.object.mode_set(mode='OBJECT')
+    try:
+        for o in old_sel:
+            o.select_set(False)
+        for o in selected:
+            o.select_set(True)
+        view_layer.objects.active = obj
+        if frame_range is not None:
+            # frame_end first when moving the range right, so start <= end always holds
+            if frame_range[0] > scene.frame_end:
+                scene.frame_end, scene.frame_start = frame_range[1], frame_range[0]
+            else:
+                scene.frame_start, scene.frame_end = frame_range
+        yield
+    finally:
+        scene.frame_start, scene.frame_end = old_range[0], old_range[1]
+        scene.frame_set(old_range[2])
+        for o in scene.objects:
+            if o.select_get():
+                o.select_set(False)
+        for o in old_sel:
+            if o.name in scene.objects:
+                o.select_set(True)
+        view_layer.objects.active = old_active
+
+
+# --------------------------------------------------------------------------- H-Anim
+
+def export_wrl(obj, filepath, *, name: Optional[str] = None, report=None) -> str:
+    """The walk as a VRML97 H-Anim 1.1 humanoid (our writer, from the core). ``name``:
+    the humanoid's name (an identifier; default the character's name made one)."""
+    from ..core.vrml import write_vrml
+    obj = resolve_character(obj)
+    path = _check_target(filepath, ".wrl")
+    gen = _generated(obj)
+    rig = load_rig(gen.plan.figure.height)
+    out = write_vrml(gen.motion, rig, path, name=name or humanoid_name(obj))
+    if report is not None:
+        report({'INFO'}, f"wrote {out} ({len(gen.motion.times)} keys)")
+    return out
+
+
+def export_x3d(obj, filepath, *, name: Optional[str] = None, report=None) -> str:
+    """The walk as an X3D 4.0 HAnim humanoid (our writer, from the core); ``name`` as
+    for export_wrl."""
+    from ..core.x3d import write_x3d
+    obj = resolve_character(obj)
+    path = _check_target(filepath, ".x3d")
+    gen = _generated(obj)
+    rig = load_rig(gen.plan.figure.height)
+    out = write_x3d(gen.motion, rig, path, name=name or humanoid_name(obj))
+    if report is not None:
+        report({'INFO'}, f"wrote {out} ({len(gen.motion.times)} keys)")
+    return out
+
+
+# --------------------------------------------------------------------------- Blender's exporters
+
+def export_glb(obj, filepath, *, report=None) -> str:
+    """The armature and its segment meshes as binary glTF, the walk sampled at every frame
+    of its range (glTF time 0 = the walk's first frame)."""
+    obj = resolve_character(obj)
+    path = _check_target(filepath, ".glb")
+    scene = _scene_of(obj)
+    first, last = walk_frame_range(obj)
+    parts = [obj] + [c for c in obj.children_recursive if c.type == 'MESH']
+    _ensure_addon("io_scene_gltf2", bpy.ops.export_scene.gltf)
+    tmp = _temp_name(path, ".glb")
+    try:
+        with _export_state(scene, obj, parts, (first, last)), _quiet_gltf():
+            res = bpy.ops.export_scene.gltf(**_known_options(
+                bpy.ops.export_scene.gltf,
+                filepath=tmp, check_existing=False, export_format='GLB',
+                use_selection=True, use_visible=False, use_renderable=False,
+                use_active_collection=False, use_active_scene=True,
+                export_yup=True, export_apply=False,
+                export_cameras=False, export_lights=False, export_extras=False,
+                export_animations=True, export_animation_mode='ACTIONS',
+                export_frame_range=True, export_frame_step=1,
+                export_force_sampling=True, export_anim_slide_to_zero=True,
+                export_optimize_animation_size=False, export_reset_pose_bones=True,
+                export_anim_single_armature=True, export_def_bones=False,
+                export_leaf_bone=False, export_rest_position_armature=True,
+                export_skins=True, export_morph=False))
+        if 'FINISHED' not in res:
+            raise ExportError(f"Blender's glTF exporter did not finish: {res}")
+        if not os.path.isfile(tmp) or os.path.getsize(tmp) == 0:
+            raise ExportError("Blender's glTF exporter wrote no file")
+        _publish(tmp, path)
+    except BaseException as e:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        if isinstance(e, ExportError):
+            raise
+        if isinstance(e, OSError):
+            raise ExportError(f"cannot write {path!r}: {e.strerror or e}") from e
+        if isinstance(e, RuntimeError):
+            raise ExportError(f"Blender's glTF exporter failed: {e}") from e
+        raise
+    if report is not None:
+        report({'INFO'}, f"wrote {path} (frames {first}..{last})")
+    return path
+
+
+def export_bvh(obj, filepath, *, report=None) -> str:
+    """The armature's motion as BVH over the walk's frame range (Blender's exporter:
+    armature space, Z up; rotation orders as the bones' own)."""
+    obj = resolve_character(obj)
+    path = _check_target(filepath, ".bvh")
+    scene = _scene_of(obj)
+    first, last = walk_frame_range(obj)
+    _ensure_addon("io_anim_bvh", bpy.ops.export_anim.bvh)
+    tmp = _temp_name(path, ".bvh")
+    try:
+        with _export_state(scene, obj, [obj], None):
+            with bpy.context.temp_override(object=obj, active_object=obj,
+                                           selected_objects=[obj]):
+                res = bpy.ops.export_anim.bvh(
+                    filepath=tmp, check_existing=False, frame_start=first, frame_end=last,
+                    global_scale=1.0, rotate_mode='NATIVE', root_transform_only=False)
+        if 'FINISHED' not in res:
+            raise ExportError(f"Blender's BVH exporter did not finish: {res}")
+        _publish(tmp, path)
+    except BaseException as e:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        if isinstance(e, ExportError):
+            raise
+        if isinstance(e, OSError):
+            raise ExportError(f"cannot write {path!r}: {e.strerror or e}") from e
+        if isinstance(e, RuntimeError):
+            raise ExportError(f"Blender's BVH exporter failed: {e}") from e
+        raise
+    if report is not None:
+        report({'INFO'}, f"wrote {path} (frames {first}..{last})")
+    return path
+
+
+EXPORTERS = {"wrl": export_wrl, "x3d": export_x3d, "glb": export_glb, "bvh": export_bvh}
+
+
+def export(obj, filepath, fmt: Optional[str] = None, **options) -> str:
+    """Export by format name (or the file's extension)."""
+    fmt = (fmt or os.path.splitext(os.fspath(filepath))[1].lstrip(".")).lower()
+    if fmt not in EXPORTERS:
+        raise ExportError(f"unknown export format {fmt!r}: one of {', '.join(EXPORTERS)}")
+    return EXPORTERS[fmt](obj, filepath, **options)
