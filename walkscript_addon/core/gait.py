@@ -13,8 +13,10 @@ A foot is, at every instant, in one of four states (plan.py's contact times):
 - flat         [t_land, t_lift]: ankle straight above the footprint point at ankle
   height, sole on the ground, toes straight;
 - toe rocker   [t_lift, t_off]: the heel rises, the foot rolls about the ball (which
-  is the toe joint, on the sole line) as pitch = -phi_o u^2; the toes stay flat on the
-  ground (toe bend = -pitch), so ball and toe tip stay put;
+  is the toe joint, on the sole line) as pitch = -phi_o u^2 (2 - u) with the toes flat
+  on the ground (toe bend = -pitch), so ball and toe tip stay put; over the last
+  ``1 - TOE_ROLL_START`` of it the toes themselves roll up about the toe tip (the tip
+  stays put, the ball rises), as a real foot does just before toe-off;
 - swing        (t_off, next t_strike): a smooth flight to the next footprint of the same
   foot. Ankle horizontal path, pitch and ankle height are quintic Hermite curves that
   continue the toe rocker's velocity at toe-off and arrive with the heel rocker's
@@ -50,10 +52,10 @@ import numpy as np
 from .plan import Footprint, FootprintPlan
 from .rig import Rig, axis_rotation, heading_of
 
-HEEL_STRIKE_PITCH = np.radians(22.0)   # foot-ground angle at heel strike, comfortable walk
+HEEL_STRIKE_PITCH = np.radians(28.0)   # foot-ground angle at heel strike, comfortable walk
 TOE_OFF_PITCH = np.radians(65.0)       # foot-ground angle at toe-off
 TOE_OFF_TOE_PITCH = np.radians(25.0)   # toe segment's angle to the ground at toe-off
-SWING_EARLY = 0.35                     # warp of the swing's ground path toward early travel
+SWING_EARLY = 0.0                      # warp of the swing's ground path toward early travel
 TOE_RELAX = 0.45                       # fraction of the swing over which the toes straighten
 TOE_ROLL_START = 0.7                   # fraction of the toe rocker after which the toes roll
 MAX_ROCKER_RATE = 7.0                  # rad/s, peak pitch rate of the rockers
@@ -61,6 +63,8 @@ TOE_CLEARANCE = 0.013                  # m, minimum forefoot height in mid-swing
 SWING_LIFT = 0.035                    # m, early-swing ankle lift at a comfortable stride (x H/1.70)
 TOE_SOFT = 0.08                        # rad, smoothing width of the toe's "not below horizontal"
 STANCE_PHASE = 0.62                    # gait phase at toe-off (GAIT.md)
+CLEARANCE_WINDOW = (0.3, 0.7)          # "mid-swing": where the minimum toe clearance is set
+GROUND_MARGIN = 0.003                  # m, sole clearance kept in swing (x sqrt of the bump)
 SWING_GRID = 41                        # samples per swing used to size the clearance bump
 SPEED_SMOOTH = 0.15                    # s, Gaussian sigma for the relative speed
 WAIT_GAP = 0.6                         # s, longer gaps between swings fall to speed 0
@@ -84,6 +88,14 @@ def quintic_hermite(u, p0, v0, p1, v1):
     if np.ndim(p0) > np.ndim(u):
         h0, h1, h3, h5 = (h[..., None] for h in (h0, h1, h3, h5))
     return p0 * h0 + v0 * h1 + v1 * h3 + p1 * h5
+
+
+def heel_rocker_profile(u):
+    """Foot pitch fraction over the heel rocker: 1 at heel strike, 0 flat: (1 - u)^2, so
+    the foot slaps down fastest right after the strike (about the fixed heel) and lands
+    flat with zero angular velocity."""
+    u = np.clip(u, 0.0, 1.0)
+    return (1.0 - u) ** 2
 
 
 def smoothstep5(u):
@@ -159,6 +171,7 @@ class FootTrack:
     toe: np.ndarray         # (n,) toe bend (toes up relative to the foot)
     state: np.ndarray       # (n,) 0 flat, 1 heel rocker, 2 toe rocker, 3 swing
     footprint: np.ndarray   # (n,) plan index of the footprint stood on (-1 in swing)
+    swing_u: np.ndarray     # (n,) fraction of the swing (0 outside swings)
 
 
 FLAT, HEEL_ROCKER, TOE_ROCKER, SWING = 0, 1, 2, 3
@@ -197,9 +210,10 @@ def toe_rocker_pose(pos, yaw, u, phi_o, theta_o, geo: FootGeometry):
     """The toe rocker at fraction u of [t_lift, t_off]: pitch -phi_o u^2 about the ball
     (toes flat on the ground) until TOE_ROLL_START, then the toes themselves roll about
     the toe tip (toe segment pitch -theta_o v^2, v the fraction of that last part), as a
-    real foot does just before toe-off. Returns ankle, R, pitch, toe bend."""
+    real foot does just before toe-off. The pitch rises as -phi_o u^2 (2 - u): from rest
+    (zero rate at heel rise) to its fastest at toe-off. Returns ankle, R, pitch, toe bend."""
     u = np.asarray(u, dtype=float)
-    pitch = -phi_o * u * u
+    pitch = -phi_o * u * u * (2.0 - u)
     v = np.clip((u - TOE_ROLL_START) / (1.0 - TOE_ROLL_START), 0.0, 1.0)
     toe_pitch = -theta_o * v * v
     Ry = axis_rotation("y", yaw)
@@ -285,7 +299,7 @@ class _Swings:
         ankle[..., 1] = quintic_hermite(u, self.A0[s][..., 1], self.V0[s][..., 1] * D,
                                         self.A1[s][..., 1], self.V1[s][..., 1] * D)
         w_lift = (u * u * (1 - u) ** 6) / (0.0625 * 0.75 ** 6)     # peak 1 at u = 1/4
-        w_mid = 16 * u * u * (1 - u) ** 2
+        w_mid = _mid_bump(u)
         ankle[..., 1] += self.lift[s] * w_lift + self.clear[s] * w_mid
         # toes straighten over the first TOE_RELAX of the swing (cubic Hermite from the
         # toe-off bend and rate to 0), but never point below the horizontal while the
@@ -299,16 +313,31 @@ class _Swings:
         return ankle, R, yaw, pitch, toe
 
     def _size_clearance(self, geo: FootGeometry):
+        """Per swing, the height correction (either sign) of the mid-swing bump that puts
+        the lowest forefoot point over u in CLEARANCE_WINDOW exactly at TOE_CLEARANCE,
+        raised further if any sole point would then dip below the ground elsewhere."""
         u = np.linspace(0.0, 1.0, SWING_GRID)
-        mid = (u >= 0.2) & (u <= 0.8)
+        mid = (u >= CLEARANCE_WINDOW[0]) & (u <= CLEARANCE_WINDOW[1])
         s = np.repeat(np.arange(self.m)[:, None], SWING_GRID, axis=1)
         uu = np.broadcast_to(u, s.shape)
+        self.clear = np.zeros(self.m)
         ankle, R, yaw, pitch, toe = self.evaluate(s, uu, geo)
         heel, ball, tip = _lowest_forefoot_and_sole(ankle, R, yaw, pitch, toe, geo)
-        fore = np.minimum(ball, tip)[:, mid]
-        w_mid = (16 * uu * uu * (1 - uu) ** 2)[:, mid]
-        need = np.max((TOE_CLEARANCE - fore) / w_mid, axis=1)
-        self.clear = np.maximum(need, 0.0)
+        w = _mid_bump(uu)
+        fore = np.minimum(ball, tip)
+        need = np.max((TOE_CLEARANCE - fore[:, mid]) / w[:, mid], axis=1)
+        low = np.minimum(heel, fore)
+        ok = w > 1e-4
+        wo = np.where(ok, w, 1.0)
+        # every sole point stays above ground after the correction (a small margin that
+        # vanishes at the ends, where the rockers hand over exactly at ground level)
+        floor = np.max(np.where(ok, (GROUND_MARGIN * np.sqrt(wo) - low) / wo, -np.inf), axis=1)
+        self.clear = np.maximum(need, floor)
+
+
+def _mid_bump(u):
+    """Zero value and slope at both ends, 1 at mid-swing, flat near the ends."""
+    return (16.0 * u * u * (1.0 - u) ** 2) ** 2
 
 
 def foot_tracks(plan: FootprintPlan, rig: Rig, times: np.ndarray) -> Dict[str, FootTrack]:
@@ -348,7 +377,7 @@ def foot_tracks(plan: FootprintPlan, rig: Rig, times: np.ndarray) -> Dict[str, F
         if len(idx):
             kk = k[idx]
             u = (t[idx] - strike[kk]) / np.maximum(land[kk] - strike[kk], 1e-12)
-            pitch[idx] = sw.phi_s[kk] * (1 - u) ** 2
+            pitch[idx] = sw.phi_s[kk] * heel_rocker_profile(u)
             ankle[idx], R[idx] = _stance_pose(sw.pos[kk], yaw[idx], pitch[idx], geo.heel, geo)
         # toe rocker
         idx = np.flatnonzero(toe_r)
@@ -359,20 +388,22 @@ def foot_tracks(plan: FootprintPlan, rig: Rig, times: np.ndarray) -> Dict[str, F
                 sw.pos[kk], yaw[idx], u, sw.phi_o[kk], sw.theta_o[kk], geo)
         # swing (from footprint k to k+1)
         idx = np.flatnonzero(~in_stance)
+        swing_u = np.zeros(n)
         if len(idx):
             s = k[idx]
             u = np.clip((t[idx] - sw.t0[s]) / sw.D[s], 0.0, 1.0)
+            swing_u[idx] = u
             ankle[idx], R[idx], yaw[idx], pitch[idx], toe[idx] = sw.evaluate(s, u, geo)
         fp_index = np.array([f.index for f in prints])
         out[side] = FootTrack(ankle, R, yaw, pitch, toe, state,
-                              np.where(in_stance, fp_index[k], -1))
+                              np.where(in_stance, fp_index[k], -1), swing_u)
     # one continuous heading for both feet (unwrapped together)
     yl, yr = out["left"].yaw, out["right"].yaw
     shift = np.round((yr[0] - yl[0]) / (2 * np.pi)) * 2 * np.pi
     if shift:
-        out["right"] = FootTrack(out["right"].ankle, out["right"].rotation, yr - shift,
-                                 out["right"].pitch, out["right"].toe, out["right"].state,
-                                 out["right"].footprint)
+        r = out["right"]
+        out["right"] = FootTrack(r.ankle, r.rotation, yr - shift, r.pitch, r.toe, r.state,
+                                 r.footprint, r.swing_u)
     return out
 
 

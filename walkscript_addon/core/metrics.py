@@ -10,6 +10,7 @@ from typing import Dict, List, Tuple
 
 import numpy as np
 
+from .gait import CLEARANCE_WINDOW
 from .motion import Motion
 from .plan import Footprint, FootprintPlan
 from .rig import Rig, forward_kinematics, load_rig, sole_world_points
@@ -68,11 +69,11 @@ def lowest_sole_point(posed: Posed) -> np.ndarray:
     return np.min([v[:, 1] for s in posed.sole.values() for v in s.values()], axis=0)
 
 
-def toe_clearances(motion: Motion, posed: Posed, mid: Tuple[float, float] = (0.2, 0.8)
+def toe_clearances(motion: Motion, posed: Posed, mid: Tuple[float, float] = CLEARANCE_WINDOW
                    ) -> List[dict]:
     """Per swing (t_off of one footprint to t_strike of the next of the same foot): the
-    minimum forefoot (ball and toe tip) height over the middle part of the swing,
-    frames only."""
+    minimum forefoot (ball and toe tip) height over mid-swing (fractions ``mid`` of the
+    swing, gait.CLEARANCE_WINDOW by default), frames only."""
     out = []
     t = motion.times
     for foot in ("left", "right"):

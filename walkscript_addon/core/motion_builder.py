@@ -15,9 +15,16 @@ Pipeline (all vectorised over frames):
      pelvic rotation 4 RV deg once per cycle (the swing side's hip forward), list
      (the swing side drops) and a small forward tilt twice per cycle, around a height
      that sinks by ``WALK_SINK`` RV Ht when walking;
-   - reach: wherever a leg could not reach its ankle target with the knee bent at least
-     ``MIN_KNEE``, the needed drop is computed per frame, spread by a running maximum
-     and smoothed (so the pelvis comes down ahead of time, never pops), and subtracted.
+   - reach: wherever a leg could not reach its planted (or rolling) foot with the knee
+     bent at least ``MIN_KNEE``, the needed drop is computed per frame, spread by a
+     running maximum and smoothed (so the pelvis comes down ahead of time, never pops),
+     and subtracted. A foot the hip cannot reach even horizontally is an error naming
+     the footprint. A swinging foot's path is the model's own choice, so where it would
+     overreach it is first pulled in toward the hip (a soft saturation of the hip-ankle
+     distance at the reach, faded out near lift-off and landing); the pulled point is the
+     swing target. Where a faded swing target is still out of reach just before landing,
+     the leg is straight (knee 0, never hyper-extended) and the foot trails its path by
+     millimetres until the heel strikes, which the pelvis drop always makes reachable.
 5. Legs: ``ik.leg_ik`` (exact ankle position and foot orientation; knee along the foot).
 6. Upper body, coupled to the legs' phases:
    - arms swing opposite to the same-side leg, amplitude 9.88 RV deg (Boulic), a little
@@ -51,7 +58,10 @@ MAX_AXIS_SPEED = 15.0            # rad/s, bound on every axis (stated, tested)
 HEADING_SMOOTH = 0.20            # s
 TORSO_LEAD = 0.25                # s, thorax anticipates the heading in turns
 HEAD_LEAD = 0.30                 # s
-MIN_KNEE = np.radians(5.0)       # the pelvis comes down rather than straighten a knee further
+MIN_KNEE = np.radians(2.0)       # the pelvis comes down rather than straighten a knee further
+SWING_MIN_KNEE = np.radians(2.0)   # a swinging leg is pulled in before it straightens past this
+SWING_REACH_SOFT = 0.01          # m, softness of the swing foot's pull-in at full reach
+SWING_PULL_EDGE = 0.15           # swing fraction over which the pull-in fades at both ends
 DROP_SPREAD = 0.03               # s, running-max radius of the reach drop
 DROP_SMOOTH = 0.02               # s, Gaussian sigma of the reach drop
 STAND_SINK = 0.004               # x H/1.70 m below the rest pelvis height when standing
@@ -130,21 +140,46 @@ def build_motion(plan: FootprintPlan, fps: float, rig: Rig | None = None, *,
     root = np.empty((n, 3))
     root[:, 0], root[:, 2] = com[:, 0], com[:, 2]
     root[:, 1] = rest_y - STAND_SINK * H / 1.70 - WALK_SINK * rv * Ht + bob
+    # reach: a planted (or rocking) foot must be reached, so the pelvis comes down where
+    # it cannot be; a swinging foot's path is ours, so it is pulled in instead (below)
     need = np.zeros(n)
     for s, side in (("l", "left"), ("r", "right")):
+        f = feet[side]
         hip = hip_positions(rig, root, root_R, s)
-        need = np.maximum(need, required_pelvis_drop(hip, feet[side].ankle,
-                                                     max_reach(rig, s, MIN_KNEE)))
+        reach = max_reach(rig, s, MIN_KNEE)
+        d = f.ankle - hip
+        flat_away = np.hypot(d[:, 0], d[:, 2])
+        planted = f.state != gait.SWING
+        if np.any(planted & (flat_away > reach)):
+            i = int(np.flatnonzero(planted & (flat_away > reach))[0])
+            raise ValueError(
+                f"footprint {int(f.footprint[i])} ({side}) at t = {times[i]:.3f} s is "
+                f"{flat_away[i]:.3f} m from the hip horizontally, beyond the leg's reach "
+                f"({reach:.3f} m): the plan asks for a step the body cannot make")
+        need = np.maximum(need, np.where(planted, required_pelvis_drop(hip, f.ankle, reach), 0.0))
     drop = gait.gaussian_smooth(times, gait.max_filter(times, need, DROP_SPREAD), DROP_SMOOTH)
     drop = np.maximum(drop, need)
     root[:, 1] -= drop
+    ankles = {}
+    for s, side in (("l", "left"), ("r", "right")):
+        f = feet[side]
+        hip = hip_positions(rig, root, root_R, s)
+        d = f.ankle - hip
+        L = np.linalg.norm(d, axis=1)
+        r_sw = max_reach(rig, s, SWING_MIN_KNEE)
+        soft = r_sw - SWING_REACH_SOFT * np.logaddexp(0.0, (r_sw - L) / SWING_REACH_SOFT)
+        u = f.swing_u
+        win = gait.smoothstep5(u / SWING_PULL_EDGE) * gait.smoothstep5((1 - u) / SWING_PULL_EDGE)
+        win = np.where(f.state == gait.SWING, win, 0.0)
+        L_new = L + win * (np.minimum(soft, L) - L)
+        ankles[side] = hip + d * (L_new / np.maximum(L, 1e-12))[:, None]
 
     # --- legs ----------------------------------------------------------------------------
     angles = np.zeros((n, len(rig.axis_ids)))
     col = {a: i for i, a in enumerate(rig.axis_ids)}
     for s, side in (("l", "left"), ("r", "right")):
         f = feet[side]
-        leg, _ = leg_ik(rig, s, root, root_R, f.ankle, f.rotation, f.toe)
+        leg, _ = leg_ik(rig, s, root, root_R, ankles[side], f.rotation, f.toe)
         for k, v in leg.items():
             angles[:, col[k]] = v
 
