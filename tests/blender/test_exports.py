@@ -1,0 +1,243 @@
+"""Exports of a generated character through the installed extension, checked by real
+consumers: Blender's glTF exporter -> the Khronos glTF validator and three.js (Node);
+Blender's BVH exporter -> Blender's own BVH importer; the .wrl/.x3d are the core writers'
+output for exactly the keyed motion (X_ITE checks those in tests/exports). Failed exports
+report clearly and write nothing."""
+from __future__ import annotations
+
+import importlib
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+
+import bpy
+import numpy as np
+import pytest
+
+from conftest import ROOT, read_example
+
+WEB = os.path.join(ROOT, "web")
+WALKS = {"seed": read_example("seed.walk"), "stroll": read_example("stroll.walk")}
+ANKLES = ("l_talocrural", "r_talocrural")
+
+
+def exports_of(ws):
+    return importlib.import_module(ws.__name__ + ".blender.exports")
+
+
+def generate(ws, text, name="walker", **kw):
+    return ws.blender.generate.generate_walk(bpy.context, text, name=name, **kw)
+
+
+def core_fk(ws, gen):
+    rig = ws.core.rig.load_rig(gen.plan.figure.height)
+    m = gen.motion
+    pos, _ = ws.core.rig.forward_kinematics(rig, m.root_position, m.root_rotation, m.angles)
+    return rig, pos
+
+
+def run_gltf_check(path, nodes, times):
+    node = shutil.which("node")
+    assert node, "Node.js is not on PATH: run scripts/setup_web.sh"
+    fd, spec = tempfile.mkstemp(suffix=".json")
+    with os.fdopen(fd, "w") as fh:
+        json.dump({"file": str(path), "nodes": list(nodes), "times": list(times)}, fh)
+    try:
+        proc = subprocess.run([node, os.path.join(WEB, "gltf_check.mjs"), spec],
+                              capture_output=True, text=True, timeout=300, cwd=WEB)
+    finally:
+        os.unlink(spec)
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert "fatal" not in out, out["fatal"]
+    assert proc.returncode == 0, proc.stderr
+    return out
+
+
+# --------------------------------------------------------------------------- glTF
+
+@pytest.mark.parametrize("which", sorted(WALKS))
+def test_glb_validates_and_three_js_plants_the_ankles_on_the_footprints(ws, scene, tmp_path, which):
+    res = generate(ws, WALKS[which])
+    gen, obj = res.generated, res.armature
+    before = (scene.frame_start, scene.frame_end, scene.frame_current,
+              sorted(o.name for o in scene.objects if o.select_get()))
+    path = exports_of(ws).export_glb(obj, tmp_path / f"{which}.glb")
+    assert path == str(tmp_path / f"{which}.glb") and os.listdir(tmp_path) == [f"{which}.glb"]
+    # the scene is as it was: frame range, current frame, selection
+    assert (scene.frame_start, scene.frame_end, scene.frame_current,
+            sorted(o.name for o in scene.objects if o.select_get())) == before
+
+    t = np.asarray(gen.motion.times) - gen.motion.times[0]
+    out = run_gltf_check(path, ANKLES + ("humanoid_root",), [float(x) for x in t])
+    v = out["validation"]
+    assert v["numErrors"] == 0, [m for m in v["messages"] if m["severity"] == 0]
+    assert v["info"]["animationCount"] == 1
+    three = out["three"]
+    assert len(three["animations"]) == 1
+    assert three["animations"][0]["duration"] == pytest.approx(t[-1], abs=1e-4)
+    names = set(three["nodeNames"])
+    rig, pos = core_fk(ws, gen)
+    assert set(rig.joint_names) <= names
+    # only the character: no footprints, nothing else from the scene
+    assert not any(".fp." in n or "footprint" in n for n in names)
+
+    got = {n: np.array([s["positions"][n] for s in three["samples"]]) for n in ANKLES + ("humanoid_root",)}
+    for n in got:                          # glTF is Y-up: its coordinates are the script's
+        err = np.linalg.norm(got[n] - pos[:, rig.joint_index(n)], axis=1).max()
+        assert err < 0.01, (which, n, err)
+    figure = gen.plan.figure
+    checked = 0
+    for fp in gen.plan.footprints:
+        inside = (t >= fp.t_land - 1e-9) & (t <= fp.t_lift + 1e-9)
+        if not inside.any():
+            continue
+        ankle = got[f"{fp.foot[0]}_talocrural"][inside]
+        want = np.array(fp.position, float) + [0.0, figure.ankle_height, 0.0]
+        err = np.linalg.norm(ankle - want, axis=1).max()
+        assert err < 0.01, (which, fp.index, fp.foot, err)
+        checked += int(inside.sum())
+    assert checked > len(gen.plan.footprints)
+
+
+# --------------------------------------------------------------------------- BVH
+
+@pytest.mark.parametrize("which", sorted(WALKS))
+def test_bvh_reimported_by_blender_matches_the_core(ws, scene, tmp_path, which):
+    res = generate(ws, WALKS[which])
+    gen, obj = res.generated, res.armature
+    path = exports_of(ws).export_bvh(obj, tmp_path / f"{which}.bvh")
+    text = open(path, encoding="utf-8").read()
+    assert text.startswith("HIERARCHY\nROOT humanoid_root\n")
+    n = len(gen.motion.times)
+    first, last = exports_of(ws).walk_frame_range(obj)
+    assert f"Frames: {last - first + 1}\n" in text and last - first + 1 >= n
+
+    before = set(bpy.data.objects.keys())
+    # Blender's exporter writes its own (Z-up) axes: import them unchanged
+    r = bpy.ops.import_anim.bvh(filepath=path, target='ARMATURE', global_scale=1.0,
+                                frame_start=first, use_fps_scale=False, update_scene_fps=False,
+                                update_scene_duration=False, use_cyclic=False,
+                                rotate_mode='NATIVE', axis_forward='Y', axis_up='Z')
+    assert r == {'FINISHED'}
+    new = [bpy.data.objects[k] for k in set(bpy.data.objects.keys()) - before]
+    imported = [o for o in new if o.type == 'ARMATURE']
+    assert len(imported) == 1
+    imp = imported[0]
+    rig, pos = core_fk(ws, gen)
+    assert sorted(b.name for b in imp.pose.bones) == sorted(rig.joint_names)
+    to_script = ws.blender.space.to_script
+    worst = 0.0
+    for i in range(n):
+        scene.frame_set(first + i)
+        mw = imp.matrix_world
+        for name in ANKLES:
+            p = to_script(np.array(mw @ imp.pose.bones[name].head))
+            worst = max(worst, float(np.linalg.norm(p - pos[i, rig.joint_index(name)])))
+    assert worst < 0.01, (which, worst)
+
+
+# --------------------------------------------------------------------------- VRML / X3D
+
+def test_wrl_and_x3d_carry_exactly_the_keyed_motion(ws, scene, tmp_path):
+    res = generate(ws, WALKS["stroll"], name="Walker 2")
+    ex = exports_of(ws)
+    gen = ws.blender.character.generated_for(res.armature)
+    rig = ws.core.rig.load_rig(gen.plan.figure.height)
+    vrml = importlib.import_module(ws.__name__ + ".core.vrml")
+    x3d = importlib.import_module(ws.__name__ + ".core.x3d")
+    assert ex.humanoid_name(res.armature) == "Walker_2"
+    for fmt, writer in (("wrl", vrml.write_vrml), ("x3d", x3d.write_x3d)):
+        p = getattr(ex, f"export_{fmt}")(res.armature, tmp_path / f"walk.{fmt}")
+        ref = writer(gen.motion, rig, tmp_path / f"ref.{fmt}", name="Walker_2")
+        assert open(p, encoding="utf-8").read() == open(ref, encoding="utf-8").read()
+        # a segment mesh of the character resolves to its armature
+        seg = next(o for o in res.armature.children if o.type == 'MESH')
+        p2 = getattr(ex, f"export_{fmt}")(seg, tmp_path / f"seg.{fmt}", name="hanim")
+        assert 'hanim_l_talocrural' in open(p2, encoding="utf-8").read()
+    # the keyed motion is the exported one
+    assert np.allclose(gen.motion.angles, res.generated.motion.angles, atol=1e-12)
+
+
+# --------------------------------------------------------------------------- failures
+
+def test_exports_without_a_generated_character_fail_clearly_and_write_nothing(ws, scene, tmp_path):
+    ex = exports_of(ws)
+    mesh = bpy.data.meshes.new("user_mesh")
+    user = bpy.data.objects.new("user_obj", mesh)
+    scene.collection.objects.link(user)
+    for fmt in ("wrl", "x3d", "glb", "bvh"):
+        fn = getattr(ex, f"export_{fmt}")
+        with pytest.raises(ex.ExportError, match="nothing to export"):
+            fn(None, tmp_path / f"a.{fmt}")
+        with pytest.raises(ex.ExportError, match="'user_obj' is not a generated WalkScript character"):
+            fn(user, tmp_path / f"a.{fmt}")
+    assert os.listdir(tmp_path) == []
+    # through the File > Export operators: a clear error, CANCELLED, no file
+    for fmt in ("wrl", "x3d", "glb", "bvh"):
+        op = getattr(bpy.ops.walkscript, f"export_{fmt}")
+        with pytest.raises(RuntimeError, match="no generated WalkScript character in this scene"):
+            op(filepath=str(tmp_path / f"b.{fmt}"))
+    assert os.listdir(tmp_path) == []
+
+
+def test_unwritable_paths_fail_clearly_and_write_nothing(ws, scene, tmp_path):
+    res = generate(ws, WALKS["seed"])
+    ex = exports_of(ws)
+    missing = tmp_path / "no such folder"
+    existing = tmp_path / "keep.glb"
+    existing.write_bytes(b"the user's file")
+    for fmt in ("wrl", "x3d", "glb", "bvh"):
+        fn = getattr(ex, f"export_{fmt}")
+        with pytest.raises(ex.ExportError, match="does not exist"):
+            fn(res.armature, missing / f"walk.{fmt}")
+        with pytest.raises(ex.ExportError, match="is a folder"):
+            fn(res.armature, tmp_path)
+        with pytest.raises(RuntimeError, match="does not exist"):
+            getattr(bpy.ops.walkscript, f"export_{fmt}")(filepath=str(missing / f"walk.{fmt}"))
+    assert not missing.exists()
+    assert sorted(os.listdir(tmp_path)) == ["keep.glb"] and existing.read_bytes() == b"the user's file"
+
+
+def test_a_failing_exporter_leaves_the_old_file_and_no_temporary(ws, scene, tmp_path, monkeypatch):
+    res = generate(ws, WALKS["seed"])
+    ex = exports_of(ws)
+    target = tmp_path / "walk.glb"
+    target.write_bytes(b"previous export")
+
+    def broken_publish(tmp, path):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(ex, "_publish", broken_publish)
+    for fmt in ("glb", "bvh"):
+        with pytest.raises(ex.ExportError, match="No space left on device"):
+            getattr(ex, f"export_{fmt}")(res.armature, tmp_path / f"walk.{fmt}")
+    assert sorted(os.listdir(tmp_path)) == ["walk.glb"] and target.read_bytes() == b"previous export"
+
+
+# --------------------------------------------------------------------------- the menu
+
+def test_file_export_menu_entries_and_operators(ws, scene, tmp_path):
+    ops_mod = importlib.import_module(ws.__name__ + ".blender.export_ops")
+    assert set(ops_mod.MENU_TEXT.values()) == {
+        "WalkScript Humanoid (.wrl)", "WalkScript Humanoid (.x3d)",
+        "WalkScript Walk (.glb)", "WalkScript Walk (.bvh)"}
+    draw_funcs = bpy.types.TOPBAR_MT_file_export._dyn_ui_initialize()
+    assert ops_mod.menu_func_export in draw_funcs
+    res = generate(ws, WALKS["seed"])
+    other = generate(ws, WALKS["seed"].replace("rightfirst", "leftfirst"), name="second")
+    # two characters, none active: the operator asks which
+    bpy.context.view_layer.objects.active = None
+    with pytest.raises(RuntimeError, match="2 generated characters"):
+        bpy.ops.walkscript.export_wrl(filepath=str(tmp_path / "x.wrl"))
+    for fmt in ("wrl", "x3d", "glb", "bvh"):
+        p = tmp_path / f"walk.{fmt}"
+        r = getattr(bpy.ops.walkscript, f"export_{fmt}")(filepath=str(p), character=other.armature.name)
+        assert r == {'FINISHED'} and p.stat().st_size > 1000
+    assert "DEF second_l_talocrural" in (tmp_path / "walk.wrl").read_text()
+    bpy.context.view_layer.objects.active = res.armature
+    r = bpy.ops.walkscript.export_x3d(filepath=str(tmp_path / "active.x3d"), humanoid_name="hanim")
+    assert r == {'FINISHED'} and 'DEF="hanim_humanoid_root"' in (tmp_path / "active.x3d").read_text()
+    with pytest.raises(RuntimeError, match="humanoid name"):
+        bpy.ops.walkscript.export_wrl(filepath=str(tmp_path / "bad.wrl"), humanoid_name="two words")
+    assert not (tmp_path / "bad.wrl").exists()
