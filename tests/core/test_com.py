@@ -355,6 +355,10 @@ def test_property_walks_keep_the_zmp_inside_and_rest_at_the_ends(walk):
         g = generate(text, height=height, with_motion=False)
     except ScriptError:
         assume(False)           # outside the planner's feasible range: nothing to walk
+    # a comfortable walk: steps no faster than relative speed 1.7 (1.4 m/s at 1.70 m);
+    # brisker plans start with a stride the pendulum cannot take from rest in the
+    # planner's weight shift (see docs/com.md)
+    assume(max(f.speed for f in g.plan.footprints) <= 1.7 * 0.491 * height)
     traj = com_trajectory(g.plan)
     assert _inside_share(g.plan, traj.times, traj.zmp) >= ZMP_SHARE, text
     _assert_rest_at_ends(g.plan, traj)

@@ -347,22 +347,80 @@ def support_polygons(plan: FootprintPlan, times) -> List[Tuple[np.ndarray, Optio
     return groups
 
 
+_EDGE_SLOTS = 8                # a hull of two 4-corner soles has at most 8 edges
+
+
+def _hull_edges(points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """Edges of the convex hulls of many point sets at once: points (G, P, 2) ->
+    (starts, vectors), each (G, _EDGE_SLOTS, 2), counter-clockwise, unordered; unused
+    slots are zero-length edges at a hull vertex (harmless to the inside test and to
+    the nearest-point search). Edge i->j is a hull edge if every point lies left of it
+    or on the segment itself (so collinear runs give one edge)."""
+    G, P, _ = points.shape
+    A = points[:, :, None, :]                                  # start i
+    E = points[:, None, :, :] - A                              # (G, P, P, 2) i -> j
+    R = points[:, None, None, :, :] - A[:, :, :, None, :]      # (G, P, P, P, 2) i -> k
+    cross = E[..., None, 0] * R[..., 1] - E[..., None, 1] * R[..., 0]
+    len2 = np.sum(E * E, axis=-1)
+    proj = np.sum(R * E[..., None, :], axis=-1) / np.maximum(len2, 1e-30)[..., None]
+    scale = 1e-10 * np.maximum(len2, 1e-30)[..., None]
+    ok = (cross > scale) | ((np.abs(cross) <= scale) & (proj >= -1e-9) & (proj <= 1 + 1e-9))
+    edge = np.all(ok, axis=-1) & (len2 > 1e-18)                # (G, P, P)
+    flat = edge.reshape(G, P * P)
+    order = np.argsort(~flat, axis=1, kind="stable")[:, :_EDGE_SLOTS]
+    valid = np.take_along_axis(flat, order, axis=1)
+    if np.any(flat.sum(axis=1) > _EDGE_SLOTS):
+        raise ArithmeticError("support polygon: more hull edges than expected")
+    i, j = order // P, order % P
+    g = np.arange(G)[:, None]
+    starts = points[g, i]
+    vectors = points[g, j] - starts
+    first = starts[:, :1]
+    starts = np.where(valid[..., None], starts, first)
+    vectors = np.where(valid[..., None], vectors, 0.0)
+    return starts, vectors
+
+
+def _support_edges(plan: FootprintPlan, times: np.ndarray, origin=(0.0, 0.0)
+                   ) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per time: whether a foot is down, and the support polygon's edges (starts,
+    vectors; (n, _EDGE_SLOTS, 2), relative to ``origin``)."""
+    t = np.asarray(times, dtype=float).reshape(-1)
+    figure = plan.figure
+    lf, li = _contact_index(plan, "left", t)
+    rf, ri = _contact_index(plan, "right", t)
+    lrect = _rectangles(lf, figure) - np.asarray(origin)
+    rrect = _rectangles(rf, figure) - np.asarray(origin)
+    keys = li.astype(np.int64) * (len(rf) + 2) + (ri + 1)
+    uniq, inverse = np.unique(keys, return_inverse=True)
+    sl, sr = uniq // (len(rf) + 2), uniq % (len(rf) + 2) - 1
+    S = len(uniq)
+    starts = np.zeros((S, _EDGE_SLOTS, 2))
+    vectors = np.zeros((S, _EDGE_SLOTS, 2))
+    single_l, single_r, both = (sl >= 0) & (sr < 0), (sl < 0) & (sr >= 0), (sl >= 0) & (sr >= 0)
+    for mask, rect in ((single_l, lrect[sl[single_l]] if single_l.any() else None),
+                       (single_r, rrect[sr[single_r]] if single_r.any() else None)):
+        if rect is None:
+            continue
+        starts[mask, :4] = rect
+        vectors[mask, :4] = np.roll(rect, -1, axis=1) - rect
+        starts[mask, 4:] = rect[:, :1]
+    if both.any():
+        pts = np.concatenate([lrect[sl[both]], rrect[sr[both]]], axis=1)
+        starts[both], vectors[both] = _hull_edges(pts)
+    has = (sl >= 0) | (sr >= 0)
+    return has[inverse], starts[inverse], vectors[inverse]
+
+
 class _Polygons:
-    """One convex support polygon per node (padded to 8 vertices), for repeated
-    nearest-point queries."""
+    """One convex support polygon per node (as edges), for repeated nearest-point
+    queries."""
 
     def __init__(self, plan: FootprintPlan, times: np.ndarray, origin: np.ndarray):
-        n = len(times)
-        poly = np.zeros((n, 8, 2))
-        has = np.zeros(n, dtype=bool)
-        for mem, pg in support_polygons(plan, times):
-            if pg is not None:
-                pg = pg - origin
-                poly[mem] = np.vstack([pg, np.repeat(pg[-1:], 8 - len(pg), axis=0)])
-                has[mem] = True
+        has, starts, vectors = _support_edges(plan, times, origin)
         self.index = np.flatnonzero(has)
-        self.a = poly[has]
-        self.e = np.roll(self.a, -1, axis=1) - self.a
+        self.a = starts[has]
+        self.e = vectors[has]
         self.el2 = np.maximum(np.sum(self.e * self.e, axis=2), 1e-30)
 
     @classmethod
@@ -408,13 +466,15 @@ def _ground_points(points, n: int) -> np.ndarray:
 
 def support_distance(plan: FootprintPlan, times, points) -> np.ndarray:
     """How far (m) each ground point (x, z) or (x, y, z) lies outside the support polygon
-    at its time (see ``support_polygons``); 0 inside, +inf if no foot is on the ground."""
+    at its time (the stance foot's sole in single support, the convex hull of both soles
+    in double support); 0 inside, +inf if no foot is on the ground."""
     t = np.asarray(times, dtype=float).reshape(-1)
     xz = _ground_points(points, len(t))
+    polygons = _Polygons(plan, t, np.zeros(2))
     out = np.full(len(t), np.inf)
-    for members, poly in support_polygons(plan, t):
-        if poly is not None:
-            out[members] = _closest_in(poly, xz[members])[1]
+    out[polygons.index] = 0.0
+    where, _, dist = polygons.closest(xz)
+    out[where] = dist
     return out
 
 
@@ -498,10 +558,27 @@ def zmp_reference_keypoints(plan: FootprintPlan
     """The piecewise-linear reference ZMP: keypoint times (k,), ground points (k, 2) in
     (x, z), and the rest spans [(t0, t1, midpoint)] in which the figure stands still."""
     figure = plan.figure
+    L = figure.foot_length
     phases = _phases(plan)
-    rests = _rest_times(plan)
+    rests = np.array(_rest_times(plan))
+    t0s = np.array([ph.t0 for ph in phases])
+    t1s = np.array([ph.t1 for ph in phases])
+    lo = np.searchsorted(rests, t0s - _TIME_EPS, side="left")
+    hi = np.searchsorted(rests, t1s + _TIME_EPS, side="right")
+    has_rest = hi > lo
+    last = len(phases) - 1
+    frames = {}                            # footprint id -> (x, z, unit dx, unit dz)
+    for fp in plan.footprints:
+        d, _ = _foot_axes(fp)
+        frames[id(fp)] = (float(fp.position[0]), float(fp.position[2]), float(d[0]),
+                          float(d[1]))
+
+    def point(fp: Footprint, along: float) -> Tuple[float, float]:
+        x, z, dx, dz = frames[id(fp)]
+        return (x + along * L * dx, z + along * L * dz)
+
     kt: List[float] = []
-    kp: List[np.ndarray] = []
+    kp: List[Tuple[float, float]] = []
     spans: List[Tuple[float, float, np.ndarray]] = []
 
     def add(t, p):
@@ -510,37 +587,30 @@ def zmp_reference_keypoints(plan: FootprintPlan
                 return
             t = kt[-1] + 1e-7          # a jump in the reference: keep it ordered
         kt.append(float(t))
-        kp.append(np.asarray(p, dtype=float))
-
-    def rest_in(ph: _Phase) -> List[float]:
-        return [r for r in rests if ph.t0 - _TIME_EPS <= r <= ph.t1 + _TIME_EPS]
-
-    def starts_from_rest(k: int) -> bool:
-        """Single-support phase k follows a double support that contains a rest state."""
-        return k == 0 or (phases[k - 1].double and (k - 1 == 0 or bool(rest_in(phases[k - 1]))))
-
-    def ends_in_rest(k: int) -> bool:
-        last = len(phases) - 1
-        return k == last or (phases[k + 1].double and (k + 1 == last or bool(rest_in(phases[k + 1]))))
+        kp.append((float(p[0]), float(p[1])))
 
     def roll(k: int) -> Tuple[float, float]:
-        a = ZMP_ROLL_START_FROM_REST if starts_from_rest(k) else ZMP_ROLL_START
-        b = ZMP_ROLL_END_TO_REST if ends_in_rest(k) else ZMP_ROLL_END
-        return a, b
+        """Where single-support phase k's ZMP starts and ends along its foot: the first
+        stance after standing starts at the heel."""
+        from_rest = k == 0 or (phases[k - 1].double and (k - 1 == 0 or has_rest[k - 1]))
+        to_rest = k == last or (phases[k + 1].double and (k + 1 == last or has_rest[k + 1]))
+        return (ZMP_ROLL_START_FROM_REST if from_rest else ZMP_ROLL_START,
+                ZMP_ROLL_END_TO_REST if to_rest else ZMP_ROLL_END)
 
     for k, ph in enumerate(phases):
         if not ph.double:
-            fp = ph.stance
             a, b = roll(k)
-            add(ph.t0, foot_point(fp, figure, a))
-            add(ph.t1, foot_point(fp, figure, b))
+            add(ph.t0, point(ph.stance, a))
+            add(ph.t1, point(ph.stance, b))
             continue
-        mid = 0.5 * (_ground(ph.left.position) + _ground(ph.right.position))
+        lx, lz = frames[id(ph.left)][:2]
+        rx, rz = frames[id(ph.right)][:2]
+        mid = (0.5 * (lx + rx), 0.5 * (lz + rz))
         prev = phases[k - 1] if k > 0 else None
-        nxt = phases[k + 1] if k + 1 < len(phases) else None
-        p_in = foot_point(prev.stance, figure, roll(k - 1)[1]) if prev is not None else mid
-        p_out = foot_point(nxt.stance, figure, roll(k + 1)[0]) if nxt is not None else mid
-        inside = rest_in(ph)
+        nxt = phases[k + 1] if k < last else None
+        p_in = point(prev.stance, roll(k - 1)[1]) if prev is not None else mid
+        p_out = point(nxt.stance, roll(k + 1)[0]) if nxt is not None else mid
+        inside = [float(r) for r in rests[lo[k]:hi[k]]]
         if prev is None:
             inside = [ph.t0] + inside
         if nxt is None:
@@ -550,15 +620,15 @@ def zmp_reference_keypoints(plan: FootprintPlan
             r0, r1 = max(min(inside), ph.t0), min(max(inside), ph.t1)
             add(r0, mid)
             add(r1, mid)
-            spans.append((r0, r1, mid))
+            spans.append((r0, r1, np.array(mid)))
             if nxt is not None and ph.t1 - r1 > _TIME_EPS:
                 # gait initiation: the centre of pressure first moves back and toward the
                 # foot about to swing, which sets the CoM moving forward and onto the
                 # stance foot (anticipatory postural adjustment)
-                swing = ph.right if nxt.stance is ph.left else ph.left
-                d, _ = _foot_axes(nxt.stance)
-                apa = (mid + APA_TOWARD_SWING * (_ground(swing.position) - mid)
-                       - APA_BACK * figure.foot_length * d)
+                sx, sz = frames[id(ph.right if nxt.stance is ph.left else ph.left)][:2]
+                _, _, dx, dz = frames[id(nxt.stance)]
+                apa = (mid[0] + APA_TOWARD_SWING * (sx - mid[0]) - APA_BACK * L * dx,
+                       mid[1] + APA_TOWARD_SWING * (sz - mid[1]) - APA_BACK * L * dz)
                 add(0.5 * (r1 + ph.t1), apa)
         add(ph.t1, p_out)
     return np.array(kt), np.array(kp), spans

@@ -1,0 +1,122 @@
+"""Benchmark text -> plan -> CoM -> motion (issue 3's speed targets).
+
+    python scripts/bench_motion.py [--repeats N] [--fps 30] [--profile]
+
+For a 60 s walk (target: plan + CoM + motion < 100 ms at 30 fps) and a 600 s walk
+(target < 1 s, and linear in length), prints the median of N timed repeats (after a
+warm-up) of each stage:
+
+    plan    parse + resolve + plan_footsteps (text -> FootprintPlan)
+    com     com_trajectory(plan) (the pendulum's least-squares solve)
+    motion  build_motion(plan, fps) (it computes its own CoM, so this includes one)
+    total   plan + motion: what ``generate(text, fps=...)`` costs
+
+``--profile`` adds the ten most expensive functions of one 600 s build_motion call.
+"""
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import pstats
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from walkscript_addon.core.com import com_trajectory  # noqa: E402
+from walkscript_addon.core.figure import Figure  # noqa: E402
+from walkscript_addon.core.planner import plan_footsteps  # noqa: E402
+from walkscript_addon.core.script import parse  # noqa: E402
+from walkscript_addon.core.timeline import resolve  # noqa: E402
+
+CASES = [
+    ("60 s walk", "walk from(0,0,0) to(70,0,0) during 60\n", 100.0),
+    ("600 s walk", "walk from(0,0,0) to(700,0,0) during 600\n", 1000.0),
+]
+
+
+def median_ms(fn, repeats: int) -> float:
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times) * 1e3
+
+
+def _builder():
+    try:
+        from walkscript_addon.core.motion_builder import build_motion
+    except ImportError as exc:            # the motion builder has not landed
+        return None, f"no motion builder ({exc})"
+    return build_motion, ""
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--fps", type=float, default=30.0)
+    ap.add_argument("--profile", action="store_true")
+    args = ap.parse_args(argv)
+    fig = Figure()
+    import numpy
+    print(f"python {sys.version.split()[0]}, numpy {numpy.__version__}; median of "
+          f"{args.repeats} repeats; motion at {args.fps:g} fps")
+    build_motion, why = _builder()
+    print(f"{'case':<11} {'steps':>6} {'CoM nodes':>9} {'frames':>7} {'plan ms':>8} "
+          f"{'com ms':>8} {'motion ms':>10} {'total ms':>9} {'target':>7}")
+    rows = {}
+    for name, text, target in CASES:
+        def plan_it():
+            return plan_footsteps(resolve(parse(text), fig), fig)
+        plan = plan_it()
+        traj = com_trajectory(plan)
+        t_plan = median_ms(plan_it, args.repeats)
+        t_com = median_ms(lambda: com_trajectory(plan), args.repeats)
+        t_motion, frames, note = float("nan"), 0, why
+        if build_motion is not None:
+            try:
+                motion = build_motion(plan, args.fps)
+                check = True
+            except ValueError as exc:     # limits check refused: time it without the check
+                note = f"build_motion refused ({exc}); timed with check_limits=False"
+                motion = build_motion(plan, args.fps, check_limits=False)
+                check = False
+            frames = len(motion.times)
+            t_motion = median_ms(lambda: build_motion(plan, args.fps, check_limits=check),
+                                 args.repeats)
+        total = t_plan + t_motion
+        flag = "ok" if total < target else "SLOW"
+        print(f"{name:<11} {len(plan.footprints):>6} {len(traj.times):>9} {frames:>7} "
+              f"{t_plan:>8.1f} {t_com:>8.1f} {t_motion:>10.1f} {total:>9.1f} "
+              f"{target:>6.0f} {flag}")
+        if note:
+            print(f"  note: {note}")
+        rows[name] = (t_plan, t_com, t_motion, total)
+    a, b = rows["60 s walk"], rows["600 s walk"]
+    print("600 s / 60 s time ratio (10 = linear): " + ", ".join(
+        f"{k} {y / x:.1f}" for k, x, y in zip(("plan", "com", "motion", "total"), a, b)
+        if x > 0 and x == x and y == y))
+    if args.profile and build_motion is not None:
+        plan = plan_footsteps(resolve(parse(CASES[1][1]), fig), fig)
+        prof = cProfile.Profile()
+        prof.enable()
+        try:
+            build_motion(plan, args.fps)
+        except ValueError:
+            build_motion(plan, args.fps, check_limits=False)
+        prof.disable()
+        out = io.StringIO()
+        pstats.Stats(prof, stream=out).sort_stats("cumulative").print_stats(12)
+        print("\nprofile of one 600 s build_motion (cumulative):")
+        print("\n".join(line for line in out.getvalue().splitlines()
+                        if line.strip() and not line.startswith(("   Ordered", "   List"))))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
