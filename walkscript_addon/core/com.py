@@ -357,14 +357,15 @@ def _hull_edges(points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     the nearest-point search). Edge i->j is a hull edge if every point lies left of it
     or on the segment itself (so collinear runs give one edge)."""
     G, P, _ = points.shape
-    A = points[:, :, None, :]                                  # start i
-    E = points[:, None, :, :] - A                              # (G, P, P, 2) i -> j
-    R = points[:, None, None, :, :] - A[:, :, :, None, :]      # (G, P, P, P, 2) i -> k
-    cross = E[..., None, 0] * R[..., 1] - E[..., None, 1] * R[..., 0]
-    len2 = np.sum(E * E, axis=-1)
-    proj = np.sum(R * E[..., None, :], axis=-1) / np.maximum(len2, 1e-30)[..., None]
-    scale = 1e-10 * np.maximum(len2, 1e-30)[..., None]
-    ok = (cross > scale) | ((np.abs(cross) <= scale) & (proj >= -1e-9) & (proj <= 1 + 1e-9))
+    D = points[:, None, :, :] - points[:, :, None, :]          # (G, P, P, 2): D[i, j] = j - i
+    dx, dz = D[..., 0], D[..., 1]
+    # for edge i -> j and point k: cross = D[i,j] x D[i,k], along = D[i,j] . D[i,k]
+    cross = dx[:, :, :, None] * dz[:, :, None, :] - dz[:, :, :, None] * dx[:, :, None, :]
+    along = dx[:, :, :, None] * dx[:, :, None, :] + dz[:, :, :, None] * dz[:, :, None, :]
+    len2 = dx * dx + dz * dz                                    # (G, P, P)
+    l2 = np.maximum(len2, 1e-30)[..., None]
+    tol = 1e-10 * l2
+    ok = (cross > tol) | ((np.abs(cross) <= tol) & (along >= -tol) & (along <= l2 + tol))
     edge = np.all(ok, axis=-1) & (len2 > 1e-18)                # (G, P, P)
     flat = edge.reshape(G, P * P)
     order = np.argsort(~flat, axis=1, kind="stable")[:, :_EDGE_SLOTS]
@@ -381,10 +382,10 @@ def _hull_edges(points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     return starts, vectors
 
 
-def _support_edges(plan: FootprintPlan, times: np.ndarray, origin=(0.0, 0.0)
-                   ) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per time: whether a foot is down, and the support polygon's edges (starts,
-    vectors; (n, _EDGE_SLOTS, 2), relative to ``origin``)."""
+def _support_states(plan: FootprintPlan, times: np.ndarray, origin=(0.0, 0.0)):
+    """The distinct support states of the given times: per time the state index (n,);
+    per state whether a foot is down (S,) and its polygon's edges (starts, vectors;
+    (S, _EDGE_SLOTS, 2), relative to ``origin``)."""
     t = np.asarray(times, dtype=float).reshape(-1)
     figure = plan.figure
     lf, li = _contact_index(plan, "left", t)
@@ -397,31 +398,34 @@ def _support_edges(plan: FootprintPlan, times: np.ndarray, origin=(0.0, 0.0)
     S = len(uniq)
     starts = np.zeros((S, _EDGE_SLOTS, 2))
     vectors = np.zeros((S, _EDGE_SLOTS, 2))
-    single_l, single_r, both = (sl >= 0) & (sr < 0), (sl < 0) & (sr >= 0), (sl >= 0) & (sr >= 0)
-    for mask, rect in ((single_l, lrect[sl[single_l]] if single_l.any() else None),
-                       (single_r, rrect[sr[single_r]] if single_r.any() else None)):
-        if rect is None:
-            continue
-        starts[mask, :4] = rect
-        vectors[mask, :4] = np.roll(rect, -1, axis=1) - rect
-        starts[mask, 4:] = rect[:, :1]
+    for mask, rects, idx in (((sl >= 0) & (sr < 0), lrect, sl), ((sl < 0) & (sr >= 0), rrect, sr)):
+        if mask.any():
+            rect = rects[idx[mask]]
+            starts[mask, :4] = rect
+            vectors[mask, :4] = np.roll(rect, -1, axis=1) - rect
+            starts[mask, 4:] = rect[:, :1]
+    both = (sl >= 0) & (sr >= 0)
     if both.any():
         pts = np.concatenate([lrect[sl[both]], rrect[sr[both]]], axis=1)
         starts[both], vectors[both] = _hull_edges(pts)
-    has = (sl >= 0) | (sr >= 0)
-    return has[inverse], starts[inverse], vectors[inverse]
+    return inverse.reshape(-1), (sl >= 0) | (sr >= 0), starts, vectors
 
 
 class _Polygons:
-    """One convex support polygon per node (as edges), for repeated nearest-point
-    queries."""
+    """The support polygon of every node (by support state), for repeated inside tests
+    and nearest-point queries. A polygon is a set of counter-clockwise edges; a point p
+    is inside when n_k . p >= n_k . a_k for every edge (a_k, e_k) with the inward normal
+    n_k = (-e_z, e_x)."""
 
     def __init__(self, plan: FootprintPlan, times: np.ndarray, origin: np.ndarray):
-        has, starts, vectors = _support_edges(plan, times, origin)
-        self.index = np.flatnonzero(has)
-        self.a = starts[has]
-        self.e = vectors[has]
-        self.el2 = np.maximum(np.sum(self.e * self.e, axis=2), 1e-30)
+        state, down, starts, vectors = _support_states(plan, times, origin)
+        self.index = np.flatnonzero(down[state])
+        self.state = state[self.index]
+        self.a = starts
+        self.e = vectors
+        self.n = np.stack([-vectors[..., 1], vectors[..., 0]], axis=-1)
+        self.c = np.sum(self.n * starts, axis=-1)
+        self.el2 = np.maximum(np.sum(vectors * vectors, axis=2), 1e-30)
 
     @classmethod
     def subset(cls, full: "_Polygons", ka: int, kb: int) -> "_Polygons":
@@ -429,7 +433,8 @@ class _Polygons:
         out = cls.__new__(cls)
         keep = (full.index >= ka) & (full.index <= kb)
         out.index = full.index[keep] - ka
-        out.a, out.e, out.el2 = full.a[keep], full.e[keep], full.el2[keep]
+        out.state = full.state[keep]
+        out.a, out.e, out.n, out.c, out.el2 = full.a, full.e, full.n, full.c, full.el2
         return out
 
     def project(self, p: np.ndarray) -> np.ndarray:
@@ -443,12 +448,14 @@ class _Polygons:
         """For node points p (n, 2): indices of the nodes outside their polygon, the
         nearest polygon points there and the distances."""
         pts = p[self.index]
-        rel = pts[:, None, :] - self.a
-        cross = self.e[..., 0] * rel[..., 1] - self.e[..., 1] * rel[..., 0]
-        out = np.flatnonzero(np.any(cross < -1e-12, axis=1))
+        st = self.state
+        side = np.einsum("mkd,md->mk", self.n[st], pts) - self.c[st]
+        out = np.flatnonzero(np.any(side < -1e-12, axis=1))
         if not len(out):
             return out, np.zeros((0, 2)), np.zeros(0)
-        a, e, el2, rel, pts = self.a[out], self.e[out], self.el2[out], rel[out], pts[out]
+        so, pts = st[out], pts[out]
+        a, e, el2 = self.a[so], self.e[so], self.el2[so]
+        rel = pts[:, None, :] - a
         u = np.clip(np.sum(rel * e, axis=2) / el2, 0.0, 1.0)
         closest = a + u[..., None] * e
         d2 = np.sum((pts[:, None, :] - closest) ** 2, axis=2)
