@@ -462,14 +462,13 @@ def test_ambiguous_marker_name(ws, scene):
 
 def test_failed_resync_after_the_strip_shrank_leaves_the_scene(mods, scene, tmp_path):
     strip = add_sound(scene, tmp_path, "narration", 3.0, 48)
-    assert generate(scene, 'walk from(0,0,0) to(4,0,0) during strip("narration")\n') \
-        == {'FINISHED'}
+    assert generate(scene, NARRATION) == {'FINISHED'}
     obj = armature(mods, scene)
     uid = obj.session_uid
-    strip.frame_final_duration = 6          # a quarter of a second for 4 m
+    strip.frame_final_duration = 6          # a quarter of a second for 3 m
     assert [m.ref.name for m in mods["sync"].moved_anchors(obj, scene)] == ["narration"]
     counts = datablock_counts(bpy)
-    with pytest.raises(RuntimeError, match=r"line 1, col 28: walk of 4.00 m needs between "
+    with pytest.raises(RuntimeError, match=r"line 1, col 33: walk of 3.00 m needs between "
                                            r".* got 0.25 s"):
         bpy.ops.walkscript.resync()
     assert datablock_counts(bpy) == counts
