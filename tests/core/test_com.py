@@ -378,3 +378,40 @@ def test_property_strolls_with_waits_rest_during_the_waits(wait1, wait2, side, d
     for w in (c for c in g.plan.timeline.commands if c.kind == "wait"):
         t = np.linspace(w.start, w.end, 20)
         assert np.max(np.linalg.norm(traj.sample_velocity(t), axis=1)) < REST_SPEED
+
+
+# ---------------------------------------------------------------------------------------
+# The motion carries this CoM (helper H3's build_motion)
+# ---------------------------------------------------------------------------------------
+
+def _zmp_from_frames(com: np.ndarray, fps: float, z_c: float) -> np.ndarray:
+    """p = x - z_c/g x'' by central differences over the frames; before the first and
+    after the last frame the figure stands at rest (x'' = 0 there)."""
+    x = com[:, [0, 2]]
+    pad = np.vstack([x[:1], x, x[-1:]])
+    acc = (pad[2:] - 2.0 * pad[1:-1] + pad[:-2]) * fps ** 2
+    return x - (z_c / GRAVITY) * acc
+
+
+@pytest.mark.parametrize("name", ["seed", "stroll", "turn", "end_180"])
+@pytest.mark.parametrize("fps", [24.0, 30.0, 60.0])
+def test_motion_zmp_recomputed_from_the_motion_com_stays_in_the_support_polygon(name, fps):
+    g = generate(SCRIPTS[name], fps=fps)
+    m, plan = g.motion, g.plan
+    _, traj = _generated(SCRIPTS[name])
+    # the motion's CoM is this trajectory, sampled at its frames
+    assert np.allclose(m.com[:, [0, 2]], traj.sample(m.times)[:, [0, 2]], atol=1e-9)
+    zmp = _zmp_from_frames(m.com, fps, traj.z_c)
+    assert _inside_share(plan, m.times, zmp) >= ZMP_SHARE
+    assert _inside_share(plan, m.times, m.zmp) >= ZMP_SHARE
+    # the motion's own ZMP is the same point: finite differences over frames agree to a
+    # few mm (not at the very ends, where the weight shift starts within a frame; at low
+    # frame rates the ZMP's quick shifts between the feet are not resolved by frames)
+    err = np.linalg.norm(zmp - m.zmp[:, [0, 2]], axis=1)[3:-3]
+    assert np.median(err) < 0.001
+    if fps >= 60:
+        assert np.quantile(err, 0.95) < 0.005
+    # and the figure's CoM is at rest over the feet at both ends
+    end = np.searchsorted(m.times, plan.timeline.end - 1e-9)
+    for i, t in ((0, plan.timeline.start), (min(end, len(m.times) - 1), plan.timeline.end)):
+        assert np.linalg.norm(m.com[i, [0, 2]] - _feet_midpoint(plan, t)) <= POS_TOL

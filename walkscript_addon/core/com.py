@@ -81,9 +81,10 @@ Choices
   double support (about 0.1 s), and cheap (the solve is O(n log n)).
 - Horizon: the whole segment between two rest states (no truncated preview window), so
   the exact end state holds without a terminal correction.
-- ``JERK_WEIGHT = 1e-6 s^6``: a 1 m/s^3 jerk costs as much as a 1 mm ZMP error (Kajita's
-  Q = 1, R = 1e-6 ratio). It keeps the ZMP within a few millimetres of the reference
-  except at the reference's corners.
+- ``JERK_WEIGHT = 1e-5 s^6``: a 1 m/s^3 jerk costs as much as a 3 mm ZMP error (Kajita
+  uses Q = 1, R = 1e-6 per 5 ms sample). It keeps the ZMP within a few millimetres of
+  the reference except at the reference's corners, and the CoM smooth enough that its
+  ZMP recomputed from frames at 24-60 fps is the same point to a few millimetres.
 - The foot: a rectangle ``figure.foot_length`` x ``figure.foot_width`` on the
   footprint's centre line with the ankle (the footprint position) ``ANKLE_FROM_HEEL`` =
   0.25 of the foot length from the heel.
@@ -103,7 +104,7 @@ from .figure import GRAVITY, Figure
 from .plan import Footprint, FootprintPlan
 
 Z_C_FRACTION = 0.55        # CoM height of the pendulum, fraction of standing height
-JERK_WEIGHT = 1e-6         # s^6, weight of the integrated squared jerk vs the ZMP error
+JERK_WEIGHT = 1e-5         # s^6, weight of the integrated squared jerk vs the ZMP error
 ANKLE_FROM_HEEL = 0.25     # ankle (footprint point) position along the foot, from the heel
 ZMP_ROLL_START = 0.05      # single-support ZMP starts this far (x foot length) ahead of the ankle
 ZMP_ROLL_END = 0.45        # ... and rolls to here (toward the ball) by the end of single support
