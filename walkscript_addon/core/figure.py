@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 GRAVITY = 9.81
@@ -15,12 +16,12 @@ class Figure:
 
     def __post_init__(self):
         h = self.height
-        if isinstance(h, bool) or not isinstance(h, (int, float)):
+        if isinstance(h, bool) or not isinstance(h, numbers.Real):
             raise ValueError(f"figure height must be a number of metres, got {h!r}")
         if not math.isfinite(h) or not (MIN_HEIGHT <= h <= MAX_HEIGHT):
             raise ValueError(f"figure height must be between {MIN_HEIGHT} m and {MAX_HEIGHT} m "
                              f"(a standing human), got {h!r} m")
-        object.__setattr__(self, "height", float(h))
+        object.__setattr__(self, "height", float(h))  # plain float: stable repr and JSON
 
     @property
     def hip_height(self) -> float:

@@ -105,7 +105,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -113,7 +113,7 @@ from .errors import ScriptError
 from .figure import GRAVITY, Figure
 from .plan import Footprint, FootprintPlan
 from .script import Walk
-from .timeline import (TimedCommand, Timeline, fmt_time, fmt_vec, heading_of, loc_of,
+from .timeline import (TimedCommand, Timeline, fmt_time, heading_of, loc_of,
                        wrap_angle)
 
 # --- constants of the model (see the module docstring) ---------------------------------
