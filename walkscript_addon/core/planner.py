@@ -32,13 +32,14 @@ side, so the first step's length is the first foot's travel).
    length is closest (in ratio) to 0.672 sqrt(RV_true) p at the *true* steady speed that
    results from steps 4-5 (the seed's provisional s is the starting guess; with the ramp
    the true steady speed is higher than s, so without this the steady steps would be
-   too short for their speed).
+   too short for their speed). If that count cannot be walked in T (item 7) but another
+   can, the best-matching walkable count is used.
 4. Step times: tau_i = K * omega_i with weight omega_i = 1 / r_i for the walking steps
    (time in proportion to the reciprocal of step length, seed), omega = 1 for a turning
    step on the spot (a steady step's time), omega = 1/0.7 for the closing step (as long
    as the first, termination mirroring initiation). K = T / sum(omega), so the command
-   takes exactly T; the last footprint's t_lift is exactly the command's end. tau_i * lambda_i = K l is the
-   same for every walking step.
+   takes exactly T; the last footprint's t_lift is exactly the command's end.
+   tau_i * lambda_i = K l is the same for every walking step.
 5. True speed per step: v_i = lambda_i / tau_i = r_i^2 l / K (rises 0.49, 0.81, 1 of the
    steady speed, holds, falls). RV_i = v_i / p.
 6. Contacts per step, from Boulic at RV_i: the double-support fraction of a step is
@@ -64,9 +65,11 @@ side, so the first step's length is the first foot's travel).
    [VR_MIN, RV at Froude 0.5] (0.44 s to 1.34 s at 1.70 m): this is what limits very short
    walks, whose few steps cannot lengthen to match a high cadence. A walk of at most 4
    steps has no steady phase; it is "too slow" only by the cadence limit (a slow step of
-   30 cm is still walking). Otherwise a ScriptError at the
-   walk's 'during'/'until' names the feasible duration range for that distance, found by
-   bisection on this same model (the peak speed falls monotonically with T).
+   30 cm is still walking). Otherwise a ScriptError at the walk's 'during'/'until' names
+   the feasible duration range for that distance: for a fixed step count every limit is
+   monotone in T (speed ~ 1/T, step time ~ T), so each count n is walkable on an
+   interval [T_fast(n), T_slow(n)]; the range is their union (checked to be one interval),
+   computed in closed form by feasible_duration_range.
 
 Turns
 =====
@@ -91,6 +94,11 @@ Feet are placed at the step's centre point +-w/2 along the foot's own right vect
 (right foot on the right); walking centre points lie on the straight path from `from` to
 `to`, so each foot stays on its own side of the path; turning steps on the spot rotate
 about the spot, so a foot never crosses the other's centre line.
+Known limit: rotating about the spot keeps the ankle points apart, not the whole soles;
+at 45 deg between the feet the heels (toe out) or toes (toe in) of the two soles overlap
+by a few centimetres on turning steps on the spot. Open-and-close step turns (the inside
+foot opens pivoting on its heel, the other closes parallel) would avoid it at the cost of
+about twice the turning steps.
 
 Beats (``steps on markers``)
 ============================
