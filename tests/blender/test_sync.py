@@ -496,3 +496,34 @@ def test_resync_can_be_undone(mods, scene, tmp_path):
     obj = armature(mods, bpy.context.scene)
     assert np.all(np.abs(_footfalls(plan_of(mods, obj)) - after) < 1e-9)
     assert sync.moved_anchors(obj, bpy.context.scene) == []
+
+
+def test_live_sync_with_the_ui_defers_the_regeneration_to_a_timer(mods, scene, tmp_path):
+    """With Blender's UI the handler only notes the change and registers a timer; the
+    timer regenerates. (The bpy module runs no event loop, so the test runs the timer's
+    function itself, as the main loop would.)"""
+    sync = mods["sync"]
+    strip = add_sound(scene, tmp_path, "narration", 3.0, 48)
+    assert generate(scene, NARRATION) == {'FINISHED'}
+    before = _footfalls(plan_of(mods, armature(mods, scene)))
+    scene.walkscript_live_sync = True
+    n = sync.stats["regenerations"]
+    sync.DEFER = True
+    try:
+        bpy.context.view_layer.update()
+        assert not bpy.app.timers.is_registered(sync.run_pending)     # nothing moved
+        strip.frame_start += 12
+        bpy.context.view_layer.update()
+        assert bpy.app.timers.is_registered(sync.run_pending)
+        assert sync.stats["regenerations"] == n                       # not in the handler
+        bpy.app.timers.unregister(sync.run_pending)
+        sync.run_pending()
+        assert sync.stats["regenerations"] == n + 1
+        shift = _footfalls(plan_of(mods, armature(mods, scene))) - before
+        assert np.all(np.abs(shift - 0.5) < 1e-9)
+        bpy.context.view_layer.update()                               # its own updates
+        assert not bpy.app.timers.is_registered(sync.run_pending)
+    finally:
+        sync.DEFER = None
+        if bpy.app.timers.is_registered(sync.run_pending):
+            bpy.app.timers.unregister(sync.run_pending)

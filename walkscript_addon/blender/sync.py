@@ -463,7 +463,44 @@ def _on_depsgraph_update_post(scene, depsgraph=None):
     # only the scene being edited: regenerating works on the context's scene
     if scene != getattr(bpy.context, "scene", None):
         return
-    live_sync_check(scene)
+    if not defer_to_timer():
+        live_sync_check(scene)
+        return
+    # interactive: the cheap test here, the regeneration from a timer on the main loop
+    # (outside the depsgraph evaluation that called this handler)
+    if _fingerprints.get(scene.as_pointer()) == scene_fingerprint(scene):
+        return
+    _pending.add(scene.name)
+    if not bpy.app.timers.is_registered(run_pending):
+        bpy.app.timers.register(run_pending, first_interval=0.0)
+
+
+#: None: defer the regeneration to a timer when Blender runs with its UI (timers need the
+#: event loop, which background mode and the bpy module do not run); True/False force it
+DEFER: Optional[bool] = None
+_pending: set = set()
+
+
+def defer_to_timer() -> bool:
+    return (not bpy.app.background) if DEFER is None else bool(DEFER)
+
+
+def run_pending():
+    """The timer's work: one Live Sync pass over each scene that changed."""
+    names = sorted(_pending)
+    _pending.clear()
+    for name in names:
+        scene = bpy.data.scenes.get(name)
+        if scene is None or not live_sync_enabled(scene):
+            continue
+        if scene != getattr(bpy.context, "scene", None):
+            continue
+        if live_sync_check(scene) and not bpy.app.background:
+            try:   # so that Ctrl+Z steps back over the automatic regeneration
+                bpy.ops.ed.undo_push(message="WalkScript Live Sync")
+            except RuntimeError:
+                pass
+    return None   # do not repeat
 
 
 @persistent
@@ -489,6 +526,9 @@ def unregister_handlers():
     for lst, fn in _HANDLERS:
         while fn in lst:
             lst.remove(fn)
+    if bpy.app.timers.is_registered(run_pending):
+        bpy.app.timers.unregister(run_pending)
+    _pending.clear()
     _fingerprints.clear()
     _refs_cache.clear()
     last_errors.clear()
