@@ -99,9 +99,16 @@ def _frame(ax, fps, pad: float = 0.25):
 
 def plot_footprints(plan, traj, path: str, title: str) -> None:
     order = sorted(plan.footprints, key=lambda f: f.t_strike)
+    xs = np.array([f.position[0] for f in order])
+    zs = np.array([f.position[2] for f in order])
+    flat = np.ptp(zs) < 0.25 * max(np.ptp(xs), 1e-9)     # a long walk along x
     fig = plt.figure(figsize=(13, 11))
-    grid = fig.add_gridspec(3, 1, height_ratios=[1.0, 1.4, 1.4])
-    top = fig.add_subplot(grid[0])
+    if flat:        # the whole walk as a strip, close-ups below it
+        grid = fig.add_gridspec(3, 1, height_ratios=[1.0, 1.4, 1.4])
+        top, cells = fig.add_subplot(grid[0]), (grid[1], grid[2])
+    else:           # a walk over the floor: big plan view, close-ups side by side
+        grid = fig.add_gridspec(2, 2, height_ratios=[2.2, 1.0])
+        top, cells = fig.add_subplot(grid[0, :]), (grid[1, 0], grid[1, 1])
     _draw_feet(top, plan, numbers=len(plan.footprints) <= 40)
     _draw_paths(top, traj)
     _frame(top, order, 0.35)
@@ -109,8 +116,8 @@ def plot_footprints(plan, traj, path: str, title: str) -> None:
                   f"left foot blue, right red, numbered in landing order", fontsize=10)
     top.legend(loc="upper left", fontsize=8, ncol=3)
     k = min(6, len(order))
-    for row, (which, fps) in enumerate((("start", order[:k]), ("end", order[-k:])), 1):
-        ax = fig.add_subplot(grid[row])
+    for cell, (which, fps) in zip(cells, (("start", order[:k]), ("end", order[-k:]))):
+        ax = fig.add_subplot(cell)
         _draw_feet(ax, plan)
         _draw_paths(ax, traj)
         _frame(ax, fps)
@@ -128,11 +135,14 @@ def step_speeds(plan, traj):
     """(t0, t1, plan step speed, CoM mean speed) per footprint placed by a step: the step
     spans the previous heel strike (of either foot) to this footprint's strike."""
     order = sorted(plan.footprints, key=lambda f: f.t_strike)
+    starts = {c.index: c.start for c in plan.timeline.commands}
     rows = []
     for prev, fp in zip(order, order[1:]):
         if fp.command < 0 or fp.t_strike <= prev.t_strike:
             continue
-        t0, t1 = max(prev.t_strike, plan.timeline.start), fp.t_strike
+        # a step starts at the previous heel strike, but not before its own command
+        t0 = max(prev.t_strike, starts.get(fp.command, plan.timeline.start))
+        t1 = fp.t_strike
         x = traj.sample(np.array([t0, t1]))
         com_speed = float(np.linalg.norm(x[1, [0, 2]] - x[0, [0, 2]]) / (t1 - t0))
         rows.append((t0, t1, fp.speed, com_speed))
