@@ -136,6 +136,24 @@ def _ensure_addon(module: str, op) -> None:
 
 
 @contextmanager
+def _others_hidden(scene, keep):
+    """Hide every other object of the scene from the viewport (depsgraph) while an exporter
+    steps through the frames: evaluation then costs only the character (the glTF exporter's
+    own 'disable viewport for other objects' option, done by hand for BVH). Restored."""
+    keep = {o.name for o in keep}
+    hidden = []
+    try:
+        for o in scene.objects:
+            if o.name not in keep and not o.hide_viewport:
+                o.hide_viewport = True
+                hidden.append(o)
+        yield
+    finally:
+        for o in hidden:
+            o.hide_viewport = False
+
+
+@contextmanager
 def _quiet_gltf():
     """The glTF exporter logs every primitive at INFO unless Blender's debug value asks
     for warnings only (its own log-level option is not usable: a value >= 0 leaves its
@@ -244,10 +262,11 @@ def export_glb(obj, filepath, *, report=None) -> str:
                 export_animations=True, export_animation_mode='ACTIONS',
                 export_frame_range=True, export_frame_step=1,
                 export_force_sampling=True, export_anim_slide_to_zero=True,
-                export_optimize_animation_size=False, export_reset_pose_bones=True,
+                export_optimize_animation_size=True, export_reset_pose_bones=True,
                 export_anim_single_armature=True, export_def_bones=False,
                 export_leaf_bone=False, export_rest_position_armature=True,
-                export_skins=True, export_morph=False))
+                export_skins=True, export_morph=False,
+                export_optimize_disable_viewport=True))
         if 'FINISHED' not in res:
             raise ExportError(f"Blender's glTF exporter did not finish: {res}")
         if not os.path.isfile(tmp) or os.path.getsize(tmp) == 0:
@@ -278,7 +297,7 @@ def export_bvh(obj, filepath, *, report=None) -> str:
     _ensure_addon("io_anim_bvh", bpy.ops.export_anim.bvh)
     tmp = _temp_name(path, ".bvh")
     try:
-        with _export_state(scene, obj, [obj], None):
+        with _export_state(scene, obj, [obj], None), _others_hidden(scene, [obj] + list(obj.children_recursive)):
             with bpy.context.temp_override(object=obj, active_object=obj,
                                            selected_objects=[obj]):
                 res = bpy.ops.export_anim.bvh(

@@ -58,6 +58,7 @@ TOE_OFF_TOE_PITCH = np.radians(25.0)   # toe segment's angle to the ground at to
 SWING_EARLY = 0.0                      # warp of the swing's ground path toward early travel
 TOE_RELAX = 0.45                       # fraction of the swing over which the toes straighten
 TOE_ROLL_START = 0.7                   # fraction of the toe rocker after which the toes roll
+HEEL_SLAP_EASE = 0.5                   # 0: foot slaps from the strike on; 1: starts at rest
 MAX_ROCKER_RATE = 7.0                  # rad/s, peak pitch rate of the rockers
 TOE_CLEARANCE = 0.013                  # m, minimum forefoot height in mid-swing (Winter)
 SWING_LIFT = 0.035                    # m, early-swing ankle lift at a comfortable stride (x H/1.70)
@@ -91,11 +92,12 @@ def quintic_hermite(u, p0, v0, p1, v1):
 
 
 def heel_rocker_profile(u):
-    """Foot pitch fraction over the heel rocker: 1 at heel strike, 0 flat: (1 - u)^2, so
-    the foot slaps down fastest right after the strike (about the fixed heel) and lands
-    flat with zero angular velocity."""
+    """Foot pitch fraction over the heel rocker: 1 at heel strike, 0 flat:
+    (1 - u)^2 (1 + 2 e u) with e = HEEL_SLAP_EASE, so the foot is already rolling down
+    (about the fixed heel) at the strike, at 2 (1 - e) / T, and lands flat with zero
+    angular velocity."""
     u = np.clip(u, 0.0, 1.0)
-    return (1.0 - u) ** 2
+    return (1.0 - u) ** 2 * (1.0 + 2.0 * HEEL_SLAP_EASE * u)
 
 
 def smoothstep5(u):
@@ -271,7 +273,8 @@ class _Swings:
         eps = 1e-5
         # heel-strike state
         self.p1 = phi_s[k1]
-        self.r1 = np.where(t_heel[k1] > 0, -2 * phi_s[k1] / np.maximum(t_heel[k1], 1e-9), 0.0)
+        self.r1 = np.where(t_heel[k1] > 0, -2 * (1 - HEEL_SLAP_EASE) * phi_s[k1]
+                           / np.maximum(t_heel[k1], 1e-9), 0.0)
         a1, _ = _stance_pose(pos[k1], yaw[k1], self.p1, geo.heel, geo)
         ap, _ = _stance_pose(pos[k1], yaw[k1], self.p1 + eps, geo.heel, geo)
         am, _ = _stance_pose(pos[k1], yaw[k1], self.p1 - eps, geo.heel, geo)

@@ -180,3 +180,10 @@ def realism(motion: Motion, cycle: Cycle) -> Realism:
         rot = 0.0
     return Realism(st, float(knee[i]), float(frac[i]), float(loading),
                    float(hip.max() - hip.min()), corr, rot)
+
+
+def within_limits(motion: Motion, rig: Rig | None = None, tol: float = 1e-9) -> np.ndarray:
+    """(n, 34) bool: every angle of the motion inside its axis's limits."""
+    from .rig import within_limits as _within
+    rig = rig or load_rig(motion.plan.figure.height)
+    return _within(rig, motion.angles, tol)

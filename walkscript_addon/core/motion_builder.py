@@ -56,12 +56,16 @@ from .rig import Rig, axis_rotation, forward_kinematics, load_rig, matrix_to_qua
 
 MAX_AXIS_SPEED = 15.0            # rad/s, bound on every axis (stated, tested)
 HEADING_SMOOTH = 0.20            # s
+HEADING_EDGE = 0.6               # s, smoothing fades out over this near the start and end
 TORSO_LEAD = 0.25                # s, thorax anticipates the heading in turns
 HEAD_LEAD = 0.30                 # s
 MIN_KNEE = np.radians(2.0)       # the pelvis comes down rather than straighten a knee further
 SWING_MIN_KNEE = np.radians(2.0)   # a swinging leg is pulled in before it straightens past this
 SWING_REACH_SOFT = 0.01          # m, softness of the swing foot's pull-in at full reach
 SWING_PULL_EDGE = 0.15           # swing fraction over which the pull-in fades at both ends
+PELVIS_GRID_DT = 0.01            # s, internal grid of the reach drop (frame-rate independent)
+MIN_KNEE_FLOOR = np.radians(0.5)  # frames: the drop interpolated from the grid never leaves less
+DROP_RATE = 0.5                  # m/s, fastest the reach drop changes (before smoothing)
 DROP_SPREAD = 0.03               # s, running-max radius of the reach drop
 DROP_SMOOTH = 0.02               # s, Gaussian sigma of the reach drop
 STAND_SINK = 0.004               # x H/1.70 m below the rest pelvis height when standing
@@ -97,6 +101,74 @@ def _yaw_R(yaw):
     return axis_rotation("y", yaw)
 
 
+def _signals(plan: FootprintPlan, rig: Rig, traj, t: np.ndarray) -> dict:
+    """Everything the pelvis and the limbs are driven by, at times t."""
+    tc = np.minimum(t, plan.timeline.end)
+    feet = gait.foot_tracks(plan, rig, tc)
+    yl, yr = feet["left"].yaw, feet["right"].yaw
+    yr = yl + gait.wrap_angle(yr - yl)
+    raw = 0.5 * (yl + yr)
+    # smoothed, but handing over to the feet's own (smooth, standing-still) heading at the
+    # script's start and end, so the body is exactly at rest and facing as planned there
+    edge = np.minimum(tc - plan.timeline.start, plan.timeline.end - tc)
+    w = gait.smoothstep5(edge / HEADING_EDGE)
+    heading = w * gait.gaussian_smooth(t, raw, HEADING_SMOOTH) + (1 - w) * raw
+    return dict(com=traj.sample(tc), feet=feet, rv=gait.relative_speed(plan, tc),
+                ph_l=gait.gait_phase(plan, "left", tc), ph_r=gait.gait_phase(plan, "right", tc),
+                heading=heading)
+
+
+def _pelvis_before_drop(rig: Rig, plan: FootprintPlan, sig: dict):
+    """Root position (CoM horizontally; Boulic height) and rotation, before the reach drop."""
+    two_pi = 2 * np.pi
+    rv, ph_l, heading, com = sig["rv"], sig["ph_l"], sig["heading"], sig["com"]
+    Ht = plan.figure.hip_height
+    rot = -np.radians(PELVIS_ROTATION) * rv * np.cos(two_pi * ph_l)
+    lst = np.radians(np.minimum(PELVIS_LIST * rv, LIST_MAX)) * np.sin(two_pi * (ph_l + 0.05))
+    tilt = np.radians(PELVIS_TILT) * rv * -np.cos(2 * two_pi * ph_l)
+    root_R = _yaw_R(heading + rot) @ axis_rotation("x", tilt) @ axis_rotation("z", lst)
+    bob = -BOB * rv * Ht * np.cos(2 * two_pi * (ph_l - BOB_LOW_PHASE))
+    root = np.empty((len(rv), 3))
+    root[:, 0], root[:, 2] = com[:, 0], com[:, 2]
+    root[:, 1] = (rig.rest_positions[0, 1] - STAND_SINK * rig.height / 1.70
+                  - WALK_SINK * rv * Ht + bob)
+    return root, root_R
+
+
+def _reach_need(rig: Rig, root, root_R, feet, t, min_knee) -> np.ndarray:
+    """Per sample, how far the pelvis must come down so every planted (or rolling) foot
+    is reached with the knee bent at least min_knee. A foot out of reach even
+    horizontally is a ValueError naming the footprint."""
+    need = np.zeros(len(t))
+    for s, side in (("l", "left"), ("r", "right")):
+        f = feet[side]
+        hip = hip_positions(rig, root, root_R, s)
+        reach = max_reach(rig, s, min_knee)
+        d = f.ankle - hip
+        flat_away = np.hypot(d[:, 0], d[:, 2])
+        planted = f.state != gait.SWING
+        bad = planted & (flat_away > reach)
+        if np.any(bad):
+            i = int(np.flatnonzero(bad)[0])
+            raise ValueError(
+                f"footprint {int(f.footprint[i])} ({side}) at t = {t[i]:.3f} s is "
+                f"{flat_away[i]:.3f} m from the hip horizontally, beyond the leg's reach "
+                f"({reach:.3f} m): the plan asks for a step the body cannot make")
+        need = np.maximum(need, np.where(planted, required_pelvis_drop(hip, f.ankle, reach), 0.0))
+    return need
+
+
+def _smooth_drop(t: np.ndarray, need: np.ndarray) -> np.ndarray:
+    """A smooth drop >= need: running max, then a rate limit (the pelvis never comes down
+    or goes up faster than DROP_RATE, so it starts in time), then Gaussian smoothing."""
+    m = gait.max_filter(t, need, DROP_SPREAD)
+    c = DROP_RATE * (t - t[0])
+    fwd = np.maximum.accumulate(m + c) - c
+    bwd = (np.maximum.accumulate((m - c)[::-1]) + c[::-1])[::-1]
+    env = np.maximum(fwd, bwd)
+    return np.maximum(gait.gaussian_smooth(t, env, DROP_SMOOTH), need)
+
+
 def build_motion(plan: FootprintPlan, fps: float, rig: Rig | None = None, *,
                  check_limits: bool = True) -> Motion:
     rig = rig or load_rig(plan.figure.height)
@@ -104,62 +176,28 @@ def build_motion(plan: FootprintPlan, fps: float, rig: Rig | None = None, *,
         raise ValueError(f"rig height {rig.height} differs from the plan's figure height "
                          f"{plan.figure.height}")
     times = frame_times(plan, fps)
-    t_end = plan.timeline.end
-    tc = np.minimum(times, t_end)
     n = len(times)
-    H = rig.height
-    Ht = plan.figure.hip_height
-
-    # --- CoM and ZMP --------------------------------------------------------------
     traj = com_trajectory(plan)
-    com = traj.sample(tc)
-    zmp = traj.zmp_at(tc)
-
-    # --- feet, phases, speed --------------------------------------------------------
-    feet = gait.foot_tracks(plan, rig, tc)
-    ph_l = gait.gait_phase(plan, "left", tc)
-    ph_r = gait.gait_phase(plan, "right", tc)
-    rv = gait.relative_speed(plan, tc)
-
-    # --- heading -----------------------------------------------------------------------
-    yl, yr = feet["left"].yaw, feet["right"].yaw
-    yr = yl + gait.wrap_angle(yr - yl)
-    heading = gait.gaussian_smooth(times, 0.5 * (yl + yr), HEADING_SMOOTH)
+    sig = _signals(plan, rig, traj, times)
+    com, feet, ph_l, ph_r, rv, heading = (sig[k] for k in
+                                           ("com", "feet", "ph_l", "ph_r", "rv", "heading"))
+    zmp = traj.zmp_at(np.minimum(times, plan.timeline.end))
 
     def ahead(dt):
         return np.interp(np.minimum(times + dt, times[-1]), times, heading)
 
     # --- pelvis ------------------------------------------------------------------------
-    two_pi = 2 * np.pi
-    rot = -np.radians(PELVIS_ROTATION) * rv * np.cos(two_pi * ph_l)
-    lst = np.radians(np.minimum(PELVIS_LIST * rv, LIST_MAX)) * np.sin(two_pi * (ph_l + 0.05))
-    tilt = np.radians(PELVIS_TILT) * rv * -np.cos(2 * two_pi * ph_l)
-    root_R = _yaw_R(heading + rot) @ axis_rotation("x", tilt) @ axis_rotation("z", lst)
-    rest_y = rig.rest_positions[0, 1]
-    bob = -BOB * rv * Ht * np.cos(2 * two_pi * (ph_l - BOB_LOW_PHASE))
-    root = np.empty((n, 3))
-    root[:, 0], root[:, 2] = com[:, 0], com[:, 2]
-    root[:, 1] = rest_y - STAND_SINK * H / 1.70 - WALK_SINK * rv * Ht + bob
-    # reach: a planted (or rocking) foot must be reached, so the pelvis comes down where
-    # it cannot be; a swinging foot's path is ours, so it is pulled in instead (below)
-    need = np.zeros(n)
-    for s, side in (("l", "left"), ("r", "right")):
-        f = feet[side]
-        hip = hip_positions(rig, root, root_R, s)
-        reach = max_reach(rig, s, MIN_KNEE)
-        d = f.ankle - hip
-        flat_away = np.hypot(d[:, 0], d[:, 2])
-        planted = f.state != gait.SWING
-        if np.any(planted & (flat_away > reach)):
-            i = int(np.flatnonzero(planted & (flat_away > reach))[0])
-            raise ValueError(
-                f"footprint {int(f.footprint[i])} ({side}) at t = {times[i]:.3f} s is "
-                f"{flat_away[i]:.3f} m from the hip horizontally, beyond the leg's reach "
-                f"({reach:.3f} m): the plan asks for a step the body cannot make")
-        need = np.maximum(need, np.where(planted, required_pelvis_drop(hip, f.ankle, reach), 0.0))
-    drop = gait.gaussian_smooth(times, gait.max_filter(times, need, DROP_SPREAD), DROP_SMOOTH)
-    drop = np.maximum(drop, need)
-    root[:, 1] -= drop
+    # the reach drop is found on a fixed internal grid, so the pelvis (and with it every
+    # angle) is the same at any frame rate, then sampled at the frames
+    grid = plan.timeline.start + np.arange(
+        int(np.ceil((times[-1] - plan.timeline.start) / PELVIS_GRID_DT)) + 1) * PELVIS_GRID_DT
+    gsig = _signals(plan, rig, traj, grid)
+    g_root, g_R = _pelvis_before_drop(rig, plan, gsig)
+    g_need = _reach_need(rig, g_root, g_R, gsig["feet"], grid, MIN_KNEE)
+    g_drop = _smooth_drop(grid, g_need)
+    root, root_R = _pelvis_before_drop(rig, plan, sig)
+    need = _reach_need(rig, root, root_R, feet, times, MIN_KNEE_FLOOR)
+    root[:, 1] -= np.maximum(np.interp(times, grid, g_drop), need)
     ankles = {}
     for s, side in (("l", "left"), ("r", "right")):
         f = feet[side]
@@ -173,6 +211,7 @@ def build_motion(plan: FootprintPlan, fps: float, rig: Rig | None = None, *,
         win = np.where(f.state == gait.SWING, win, 0.0)
         L_new = L + win * (np.minimum(soft, L) - L)
         ankles[side] = hip + d * (L_new / np.maximum(L, 1e-12))[:, None]
+    two_pi = 2 * np.pi
 
     # --- legs ----------------------------------------------------------------------------
     angles = np.zeros((n, len(rig.axis_ids)))

@@ -1,0 +1,350 @@
+"""The Motion of whole scripts: planted feet, ground, clearance, limits, smoothness, realism.
+
+Every check runs forward kinematics on the built Motion (the same math the Blender
+armature and the exporters use), on real plans from the planner.
+"""
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+from walkscript_addon.core import gait, metrics
+from walkscript_addon.core.motion_builder import MAX_AXIS_SPEED, build_motion, frame_times
+from walkscript_addon.core.pipeline import generate
+from walkscript_addon.core.planner import feasible_duration_range
+from walkscript_addon.core.errors import ScriptError
+from walkscript_addon.core.rig import load_rig, quat_to_matrix
+
+SEED = "walk from(-5,0,0) to(5,0,0) during10.0 rightfirst\nturn.to(0,0,1)\n"
+TURN = "turn.to(1,0,0) during2.0\n"
+END_180 = "walk from(0,0,0) to(0,0,6) during7.5\nturn.to(0,0,-1)\n"
+MULTI = ("walk from(0,0,0) to(3,0,0) during4\nwait 3\n"
+         "walk to(3,0,3) during5 leftfirst\nturn.to(-1,0,0)\n")
+SCRIPTS = {"seed": SEED, "turn": TURN, "end180": END_180, "multi": MULTI}
+
+RIG = load_rig(1.70)
+MAX_STEP = 0.9      # x hip height: the longest step a walk can take (planner's steady steps
+                    # reach about 0.8 at the Froude limit)
+_cache = {}
+
+
+def motion_of(name_or_text, fps=30.0):
+    key = (name_or_text, fps)
+    if key not in _cache:
+        text = SCRIPTS.get(name_or_text, name_or_text)
+        plan = generate(text, with_motion=False).plan
+        m = build_motion(plan, fps, RIG)
+        _cache[key] = (m, metrics.pose(m, RIG))
+    return _cache[key]
+
+
+CASES = [("seed", 24.0), ("seed", 30.0), ("seed", 60.0), ("turn", 30.0), ("end180", 30.0),
+         ("multi", 24.0), ("turn", 60.0), ("end180", 60.0)]
+
+
+# ------------------------------------------------------------------ the value itself
+
+def test_motion_value_shapes_and_times():
+    m, _ = motion_of("seed", 24.0)
+    tl = m.plan.timeline
+    n = len(m.times)
+    assert m.times[0] == tl.start
+    assert m.times[-1] >= tl.end - 1e-9 and m.times[-2] < tl.end
+    assert np.allclose(np.diff(m.times), 1 / 24.0)
+    assert m.angles.shape == (n, 34) and m.root_position.shape == (n, 3)
+    assert m.root_rotation.shape == (n, 4) and m.com.shape == (n, 3) and m.zmp.shape == (n, 3)
+    assert np.allclose(np.linalg.norm(m.root_rotation, axis=1), 1.0)
+    assert m.axis_names == RIG.axis_ids
+    assert np.all(np.isfinite(m.angles))
+    assert np.allclose(m.zmp[:, 1], 0.0)
+
+
+def test_frame_times_include_the_end_and_reject_bad_fps():
+    plan = generate(TURN, with_motion=False).plan
+    t = frame_times(plan, 7.0)          # 2.0 s at 7 fps: the end is not on a frame
+    assert t[-1] >= 2.0 and t[-1] - 2.0 < 1 / 7.0 and t[-2] < 2.0
+    with pytest.raises(ValueError, match="fps"):
+        frame_times(plan, 0.0)
+
+
+def test_rig_height_must_match_the_plan():
+    plan = generate(TURN, with_motion=False, height=1.80).plan
+    with pytest.raises(ValueError, match="height"):
+        build_motion(plan, 30, RIG)
+    m = build_motion(plan, 30)          # default: the rig at the figure's height
+    assert np.isfinite(m.angles).all()
+
+
+# ------------------------------------------------------------------ feet on the ground
+
+@pytest.mark.parametrize("name,fps", CASES)
+def test_ankle_on_footprint_and_sole_flat_through_contact(name, fps):
+    m, po = motion_of(name, fps)
+    errs = metrics.contact_errors(m, po)
+    assert sum(e["frames"] for e in errs) > 0
+    worst = max(errs, key=lambda e: e["ankle"])
+    assert worst["ankle"] <= 1e-3, worst
+    assert max(e["tilt"] for e in errs) <= 1e-3
+
+
+@pytest.mark.parametrize("name,fps", CASES)
+def test_no_sole_point_below_ground(name, fps):
+    m, po = motion_of(name, fps)
+    assert metrics.lowest_sole_point(po).min() >= -1e-3
+
+
+@pytest.mark.parametrize("name,fps", CASES)
+def test_toe_clears_the_ground_in_every_swing(name, fps):
+    m, po = motion_of(name, fps)
+    cl = metrics.toe_clearances(m, po)
+    assert len(cl) >= 2
+    assert min(c["clearance"] for c in cl) >= 0.01
+
+
+def test_toe_clearance_is_realistic_not_marching():
+    m, po = motion_of("seed", 60.0)
+    cl = [c["clearance"] for c in metrics.toe_clearances(m, po) if c["stride"] > 0.5]
+    assert 0.01 <= np.median(cl) <= 0.03          # Winter: about 1.3 cm
+
+
+def test_landing_heel_at_rest_relative_to_ground():
+    """The heel arrives with zero velocity at heel strike and stays put in the heel rocker
+    (sampled just around each strike, finer than any frame rate)."""
+    m, _ = motion_of("seed", 60.0)
+    plan = m.plan
+    eps = 1e-4
+    strikes = [f for f in plan.footprints if f.t_strike > plan.timeline.start + 1e-6]
+    t = np.array([[f.t_strike - eps, f.t_strike, f.t_strike + eps] for f in strikes]).ravel()
+    feet = gait.foot_tracks(plan, RIG, t)
+    for k, fp in enumerate(strikes):
+        f = feet[fp.foot]
+        heel_off = RIG.sole_points[fp.foot]["heel"]
+        h = f.ankle[3 * k:3 * k + 3] + f.rotation[3 * k:3 * k + 3] @ heel_off
+        v_in = np.linalg.norm(h[1] - h[0]) / eps
+        v_out = np.linalg.norm(h[2] - h[1]) / eps
+        assert v_in < 0.02 and v_out < 1e-6, (fp.index, v_in, v_out)
+        assert abs(h[1, 1]) < 1e-6                  # on the ground
+
+
+# ------------------------------------------------------------------ limits and smoothness
+
+@pytest.mark.parametrize("name,fps", CASES)
+def test_every_axis_within_limits_and_knee_range(name, fps):
+    m, _ = motion_of(name, fps)
+    assert np.all(metrics.within_limits(m, RIG))
+    for s in "lr":
+        knee = np.degrees(m.angles[:, m.axis_names.index(f"{s}_knee_flex")])
+        assert knee.min() >= -1e-9 and knee.max() <= 140
+
+
+@pytest.mark.parametrize("name", ["seed", "turn", "end180", "multi"])
+@pytest.mark.parametrize("fps", [24.0, 30.0, 60.0])
+def test_no_axis_faster_than_the_stated_bound(name, fps):
+    m, _ = motion_of(name, fps)
+    speed = metrics.max_axis_speed(m)
+    j = int(np.argmax(speed))
+    assert speed[j] <= MAX_AXIS_SPEED, (m.axis_names[j], speed[j])
+    root_speed = np.linalg.norm(np.diff(m.root_position, axis=0), axis=1).max() * fps
+    assert root_speed < 3.0
+
+
+def test_same_footprints_at_any_fps():
+    a, pa = motion_of("seed", 30.0)
+    b, pb = motion_of("seed", 60.0)
+    assert a.plan is not b.plan or a.plan == b.plan
+    # frames shared by both rates: the feet are the same
+    ta = np.round(a.times * 60).astype(int)
+    tb = np.round(b.times * 60).astype(int)
+    common, ia, ib = np.intersect1d(ta, tb, return_indices=True)
+    for side in ("left", "right"):
+        for k in ("heel", "toe"):
+            d = np.abs(pa.sole[side][k][ia] - pb.sole[side][k][ib]).max()
+            assert d < 0.01
+    dang = np.abs(a.angles[ia] - b.angles[ib]).max()
+    assert dang < np.radians(4)
+
+
+# ------------------------------------------------------------------ standing still
+
+def test_waits_and_ends_are_a_quiet_stance():
+    m, po = motion_of("multi", 30.0)
+    plan = m.plan
+    wait = [c for c in plan.timeline.commands if c.kind == "wait"][0]
+    # after the walk has settled, before the head and torso anticipate the next turn
+    t0, t1 = wait.start + 0.8, wait.end - 0.8
+    sel = (m.times >= t0) & (m.times <= t1)
+    assert sel.sum() > 5
+    speed = np.abs(np.diff(m.angles[sel], axis=0)).max() * m.fps
+    assert speed < 0.05                              # nothing but a faint breath
+    for s in "lr":
+        knee = np.degrees(m.angles[sel, m.axis_names.index(f"{s}_knee_flex")])
+        assert 0 < knee.min() and knee.max() < 20
+        arm = np.degrees(m.angles[sel, m.axis_names.index(f"{s}_shoulder_swing")])
+        assert np.ptp(arm) < 0.5
+    # both feet flat, side by side: not a frozen mid-step
+    lk = m.angles[sel, m.axis_names.index("l_knee_flex")]
+    rk = m.angles[sel, m.axis_names.index("r_knee_flex")]
+    assert np.abs(lk - rk).max() < np.radians(4)
+    la, ra = po.joint("l_talocrural")[sel], po.joint("r_talocrural")[sel]
+    assert np.abs(la[:, 1] - ra[:, 1]).max() < 1e-3
+    # the end: every axis settles to rest by the last frame
+    rate = np.abs(np.diff(m.angles[-8:], axis=0)).max(axis=1) * m.fps
+    assert rate[-1] < 0.02 and rate[-1] <= rate[0]
+
+
+# ------------------------------------------------------------------ realism (GAIT.md)
+
+def _steady(name):
+    m, _ = motion_of(name, 60.0)
+    cycles = metrics.steady_cycles(m.plan)
+    assert cycles, "no steady gait cycle"
+    return m, cycles
+
+
+def test_seed_walks_at_a_comfortable_speed():
+    m, cycles = _steady("seed")
+    v = cycles[0].speed
+    assert 1.2 <= v <= 1.4
+
+
+@pytest.mark.parametrize("name", ["seed", "end180"])
+def test_realism_at_a_comfortable_speed(name):
+    m, cycles = _steady(name)
+    if name == "end180":
+        assert 1.2 <= cycles[0].speed <= 1.45
+    rs = [metrics.realism(m, c) for c in cycles]
+    for r in rs:
+        assert 0.58 <= r.stance_fraction <= 0.66, r
+        assert 50 <= r.knee_swing_peak <= 70, r
+        assert 0.65 <= r.knee_swing_peak_at <= 0.80, r
+        assert 5 <= r.knee_loading <= 25, r
+        assert 30 <= r.hip_range <= 50, r
+        assert r.arm_leg_correlation < -0.5, r        # arm swings against its own leg
+        assert r.pelvis_rotation > 2.0, r
+
+
+def test_arm_swing_grows_with_speed():
+    def amplitude(text):
+        m, _ = motion_of(text, 30.0)
+        a = np.degrees(m.angles[:, m.axis_names.index("l_shoulder_swing")])
+        return np.ptp(a)
+    slow = amplitude("walk from(0,0,0) to(4,0,0) during8\n")
+    fast = amplitude("walk from(0,0,0) to(4,0,0) during4\n")
+    assert fast > slow * 1.3 > 0
+
+
+def test_elbow_flexes_more_on_the_forward_swing():
+    m, _ = motion_of("seed", 30.0)
+    sw = m.angles[:, m.axis_names.index("l_shoulder_swing")]
+    el = m.angles[:, m.axis_names.index("l_elbow_flex")]
+    fwd, back = sw > np.percentile(sw, 85), sw < np.percentile(sw, 15)
+    assert el[fwd].mean() > el[back].mean() + np.radians(5)
+
+
+def test_thorax_counter_rotates_and_head_stays_level():
+    m, po = motion_of("seed", 60.0)
+    c = metrics.steady_cycles(m.plan)[1]
+    sel = (m.times >= c.t0) & (m.times <= c.t1)
+    R = quat_to_matrix(m.root_rotation[sel])
+    pelvis_yaw = np.unwrap(np.arctan2(R[:, 0, 2], R[:, 2, 2]))
+    W = po.rotations[sel, RIG.joint_index("vc7")]
+    thorax_yaw = np.unwrap(np.arctan2(W[:, 0, 2], W[:, 2, 2]))
+    p = pelvis_yaw - pelvis_yaw.mean()
+    t = thorax_yaw - thorax_yaw.mean()
+    assert np.corrcoef(p, t)[0, 1] < -0.5
+    head = po.rotations[:, RIG.joint_index("skullbase")]
+    up = head[:, :, 1]                                # head's local y in world
+    assert np.degrees(np.arccos(np.clip(up[:, 1], -1, 1))).max() < 3.0
+
+
+def test_head_and_torso_lead_a_turn():
+    m, po = motion_of("turn", 60.0)
+    R = quat_to_matrix(m.root_rotation)
+    pelvis = np.unwrap(np.arctan2(R[:, 0, 2], R[:, 2, 2]))
+    Wh = po.rotations[:, RIG.joint_index("skullbase")]
+    head = np.unwrap(np.arctan2(Wh[:, 0, 2], Wh[:, 2, 2]))
+    total = pelvis[-1] - pelvis[0]
+    assert abs(total - np.pi / 2) < np.radians(3)     # turned to face +X
+    half_p = np.argmax(np.abs(pelvis - pelvis[0]) >= abs(total) / 2)
+    half_h = np.argmax(np.abs(head - head[0]) >= abs(total) / 2)
+    assert m.times[half_h] < m.times[half_p] - 0.1     # the head gets there first
+    assert abs(head[-1] - pelvis[-1]) < np.radians(2)  # and ends looking ahead
+
+
+def test_heading_follows_the_feet_at_the_end():
+    m, _ = motion_of("end180", 30.0)
+    R = quat_to_matrix(m.root_rotation[-1])
+    fwd = R[:, 2]
+    assert fwd[2] < -0.99                              # facing -Z as scripted
+
+
+# ------------------------------------------------------------------ out of reach
+
+def test_a_step_beyond_reach_is_an_error_not_a_pop():
+    plan = generate("walk from(0,0,0) to(3,0,0) during3\n", with_motion=False).plan
+    fp = list(plan.footprints)
+    k = next(i for i, f in enumerate(fp) if f.speed > 0 and f.foot == "left")
+    f = fp[k]
+    from dataclasses import replace
+    fp[k] = replace(f, position=(f.position[0] + 1.5, 0.0, f.position[2]))
+    bad = replace(plan, footprints=tuple(fp))
+    with pytest.raises(ValueError, match="reach"):
+        build_motion(bad, 30, RIG)
+
+
+def test_reach_is_resolved_by_a_smooth_pelvis_drop():
+    m, po = motion_of("seed", 60.0)
+    y = m.root_position[:, 1]
+    # the pelvis comes down in double support but never jumps
+    assert np.abs(np.diff(y)).max() * m.fps < 1.0
+    acc = np.abs(np.diff(y, 2)).max() * m.fps ** 2
+    assert acc < 60.0
+    # and the legs are never straighter than the knee floor in contact
+    for s in "lr":
+        knee = m.angles[:, m.axis_names.index(f"{s}_knee_flex")]
+        assert knee.min() >= 0
+
+
+# ------------------------------------------------------------------ property-based walks
+
+@st.composite
+def walks(draw):
+    L = draw(st.floats(3.0, 8.0))
+    ang = draw(st.floats(-np.pi, np.pi))
+    lo, hi = feasible_duration_range(L)
+    # from relaxed to brisk walking (the planner's range goes further, to Froude 0.5)
+    T = draw(st.floats(max(lo * 1.5, L / 1.4), min(hi, L / 0.6)))
+    foot = draw(st.sampled_from(["leftfirst", "rightfirst"]))
+    end = draw(st.sampled_from([None, 0.0, 90.0, -90.0, 180.0]))
+    x, z = L * np.sin(ang), L * np.cos(ang)
+    text = f"walk from(0,0,0) to({x:.3f},0,{z:.3f}) during{T:.3f} {foot}\n"
+    if end is not None:
+        a = ang + np.radians(end)
+        text += f"turn.to({np.sin(a):.4f},0,{np.cos(a):.4f})\n"
+    return text
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(walks(), st.sampled_from([24.0, 30.0, 60.0]))
+def test_property_walks_keep_every_rule(text, fps):
+    try:
+        plan = generate(text, with_motion=False).plan
+    except ScriptError:                         # infeasible for the planner: its call
+        return
+    # a step longer than the legs allow is refused with a clear error, never bent into place
+    prints = sorted(plan.footprints, key=lambda f: f.t_land)
+    longest = max(np.linalg.norm(np.subtract(b.position, a.position))
+                  for a, b in zip(prints[:-1], prints[1:]))
+    try:
+        m = build_motion(plan, fps, RIG)
+    except ValueError as e:
+        assert longest > MAX_STEP * plan.figure.hip_height, (str(e), longest)
+        assert "reach" in str(e) or "limits" in str(e)
+        return
+    po = metrics.pose(m, RIG)
+    errs = metrics.contact_errors(m, po)
+    assert max(e["ankle"] for e in errs) <= 1e-3
+    assert max(e["tilt"] for e in errs) <= 1e-3
+    assert metrics.lowest_sole_point(po).min() >= -1e-3
+    assert min(c["clearance"] for c in metrics.toe_clearances(m, po)) >= 0.01
+    assert np.all(metrics.within_limits(m, RIG))
+    assert metrics.max_axis_speed(m).max() <= MAX_AXIS_SPEED
