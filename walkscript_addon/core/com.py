@@ -759,6 +759,7 @@ class _ToeplitzBandSolver:
                 if 0 <= j < m:
                     A[r_i] += self.t[p + d] * self._h_row(j)
         self.A = A
+        self.A_inv = np.linalg.inv(A)
         # B: the boundary rows of T_m restricted to the first and last 2p unknowns
         B = np.zeros((2 * p, 4 * p))
         cols = list(range(2 * p)) + list(range(m - 2 * p, m))
@@ -811,7 +812,7 @@ class _ToeplitzBandSolver:
         # the 2p boundary rows of T_m (truncated stencil) fix the homogeneous weights
         edge = np.concatenate([y[:2 * p], y[m - 2 * p:]])       # rows 0..2p-1, m-2p..m-1
         res = g[self.rows] - self.B @ edge
-        gamma = np.linalg.solve(self.A, res.astype(complex))
+        gamma = self.A_inv @ res
         K = self.K
         y = y.copy()
         y[:K] += np.real(self.H_start @ gamma[:p])
