@@ -21,6 +21,8 @@ What each route carries:
 """
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import os
 import re
@@ -298,8 +300,10 @@ def export_bvh(obj, filepath, *, report=None) -> str:
     tmp = _temp_name(path, ".bvh")
     try:
         with _export_state(scene, obj, [obj], None), _others_hidden(scene, [obj] + list(obj.children_recursive)):
+            # (its "BVH Exported: <temporary name>" print would only confuse)
             with bpy.context.temp_override(object=obj, active_object=obj,
-                                           selected_objects=[obj]):
+                                           selected_objects=[obj]), \
+                    contextlib.redirect_stdout(io.StringIO()):
                 res = bpy.ops.export_anim.bvh(
                     filepath=tmp, check_existing=False, frame_start=first, frame_end=last,
                     global_scale=1.0, rotate_mode='NATIVE', root_transform_only=False)
