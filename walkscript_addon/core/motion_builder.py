@@ -59,8 +59,10 @@ HEADING_SMOOTH = 0.20            # s
 HEADING_EDGE = 0.6               # s, smoothing fades out over this near the start and end
 TORSO_LEAD = 0.25                # s, thorax anticipates the heading in turns
 HEAD_LEAD = 0.30                 # s
-MIN_KNEE = np.radians(2.0)       # the pelvis comes down rather than straighten a knee further
-SWING_MIN_KNEE = np.radians(2.0)   # a swinging leg is pulled in before it straightens past this
+MIN_KNEE = np.radians(6.0)       # the pelvis comes down rather than straighten a knee further
+SWING_MIN_KNEE = np.radians(6.0)   # a swinging leg is pulled in before it straightens past this
+SWING_END_MARGIN = 0.001         # m: near lift-off/landing the swing reach is planted reach + this
+SWING_END_SOFT = 0.0003          # m, softness there
 SWING_REACH_SOFT = 0.01          # m, softness of the swing foot's pull-in at full reach
 SWING_PULL_EDGE = 0.15           # swing fraction over which the pull-in fades at both ends
 PELVIS_GRID_DT = 0.01            # s, internal grid of the reach drop (frame-rate independent)
@@ -204,12 +206,16 @@ def build_motion(plan: FootprintPlan, fps: float, rig: Rig | None = None, *,
         hip = hip_positions(rig, root, root_R, s)
         d = f.ankle - hip
         L = np.linalg.norm(d, axis=1)
-        r_sw = max_reach(rig, s, SWING_MIN_KNEE)
-        soft = r_sw - SWING_REACH_SOFT * np.logaddexp(0.0, (r_sw - L) / SWING_REACH_SOFT)
         u = f.swing_u
         win = gait.smoothstep5(u / SWING_PULL_EDGE) * gait.smoothstep5((1 - u) / SWING_PULL_EDGE)
-        win = np.where(f.state == gait.SWING, win, 0.0)
-        L_new = L + win * (np.minimum(soft, L) - L)
+        # mid-swing: a soft saturation at the swing reach; toward lift-off and landing it
+        # tightens to just beyond the planted reach (which the drop guarantees there), so
+        # the target stays reachable and meets the rocker's pose without a step
+        r = win * max_reach(rig, s, SWING_MIN_KNEE) + (1 - win) * (
+            max_reach(rig, s, MIN_KNEE) + SWING_END_MARGIN)
+        soft_w = win * SWING_REACH_SOFT + (1 - win) * SWING_END_SOFT
+        soft = r - soft_w * np.logaddexp(0.0, (r - L) / soft_w)
+        L_new = np.where(f.state == gait.SWING, np.minimum(soft, L), L)
         ankles[side] = hip + d * (L_new / np.maximum(L, 1e-12))[:, None]
     two_pi = 2 * np.pi
 
