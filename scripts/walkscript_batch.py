@@ -8,7 +8,8 @@ ARGS:
     --script FILE | --text NAME   the walk script: a file, or a text block of the .blend
     --blend FILE                  open this .blend first (with plain python; under
                                   blender pass the .blend before --python instead,
-                                  or use this too)
+                                  or use this too). Without any .blend the walk goes
+                                  into an empty scene.
     --out-blend FILE              save the scene with the generated character
     --plan-json FILE              the footprint plan as JSON (same as the core CLI's
                                   ``plan FILE --json --fps F``)
@@ -85,6 +86,9 @@ def run(args) -> int:
         if not os.path.isfile(args.blend):
             raise BatchError(f"--blend: no such file: {args.blend}")
         bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
+    elif not bpy.data.filepath:
+        # no scene given: start from an empty one, not the startup file's cube/camera/light
+        bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
     scene = bpy.context.scene
     if args.fps is not None:
         set_scene_fps(scene, args.fps)

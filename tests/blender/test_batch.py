@@ -108,26 +108,45 @@ def _png_size(path):
 
 
 def test_preview_contact_sheet(tmp_path):
+    import re
+    import numpy as np
     png = tmp_path / "sheet.png"
     run = _run("--script", os.path.join(EXAMPLES, "short.walk"), "--preview", png)
     assert run.returncode == 0, run.stderr
-    w, h = _png_size(png)
-    assert (w, h) == (3 * 480 + 4 * 4, 2 * 300 + 3 * 4)
+    m = re.search(r"\((\d+)x(\d+): frames ([\d, ]+) in (\d+) rows of (\d+), "
+                  r"tiles (\d+)x(\d+)\)", run.stdout)
+    assert m, run.stdout
+    W, H, frames, rows, cols, tw, th = m.groups()
+    W, H, rows, cols, tw, th = map(int, (W, H, rows, cols, tw, th))
+    frames = [int(f) for f in frames.split(",")]
+    assert frames[0] == 1 and frames[-1] == 61 and len(frames) == 6 and rows * cols >= 6
+    assert _png_size(png) == (W, H) == (cols * tw + (cols + 1) * 4, rows * th + (rows + 1) * 4)
     img = bpy.data.images.load(str(png))
     try:
-        import numpy as np
-        px = np.empty(w * h * 4, dtype=np.float32)
+        px = np.empty(W * H * 4, dtype=np.float32)
         img.pixels.foreach_get(px)
-        px = px.reshape(h, w, 4)[..., :3]
-        # each tile shows something: not one flat colour
-        for r in range(2):
-            for c in range(3):
-                y0, x0 = 4 + r * 304, 4 + c * 484
-                tile = px[y0:y0 + 300, x0:x0 + 480]
-                assert tile.std() > 0.02
-        # the left (blue) and right (orange) soles/limbs both appear
-        blue = (px[..., 2] > px[..., 0] + 0.15).sum()
-        orange = (px[..., 0] > px[..., 2] + 0.25).sum()
-        assert blue > 200 and orange > 200, (blue, orange)
+        px = px.reshape(H, W, 4)[..., :3]
+        tiles = []
+        for k in range(len(frames)):
+            r, c = divmod(k, cols)
+            y0 = H - (r + 1) * (th + 4)         # Blender rows run bottom-up
+            x0 = 4 + c * (tw + 4)
+            tiles.append(px[y0:y0 + th, x0:x0 + tw])
+        for tile in tiles:
+            assert tile.std() > 0.02           # something drawn in every tile
+            blue = (tile[..., 2] > tile[..., 0] + 0.15).sum()
+            orange = (tile[..., 0] > tile[..., 2] + 0.25).sum()
+            assert blue > 50 and orange > 50, (blue, orange)   # left and right visible
+        # the figure moves: consecutive tiles differ
+        for a, b in zip(tiles, tiles[1:]):
+            assert np.abs(a - b).max() > 0.2
     finally:
         bpy.data.images.remove(img)
+
+
+def test_no_blend_means_an_empty_scene(tmp_path):
+    out = tmp_path / "out.blend"
+    run = _run("--script", os.path.join(EXAMPLES, "short.walk"), "--out-blend", out)
+    assert run.returncode == 0, run.stderr
+    objects, _, _ = _objects_in(out)
+    assert all(o == "walker" or o.startswith("walker.") for o in objects), objects
