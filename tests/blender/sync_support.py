@@ -41,6 +41,7 @@ class LayoutRecorder:
     def __init__(self, log=None):
         self.log = [] if log is None else log
         self.alert = False
+        self.enabled = True
 
     def _child(self):
         child = LayoutRecorder(self.log)
@@ -66,7 +67,7 @@ class LayoutRecorder:
         class _Props:
             pass
         props = _Props()
-        self.log.append(("operator", idname, props))
+        self.log.append(("operator", idname, props, self.enabled))
         return props
 
     def labels(self):

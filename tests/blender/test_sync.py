@@ -333,12 +333,15 @@ def test_sync_panel_rows_show_anchor_frames_and_moves(mods, scene, tmp_path):
     assert moved == [("label", "moved: frame 169 -> frame 181", 'TIME', True)]
     (op,) = [e for e in layout.log if e[0] == "operator"]
     assert op[1] == "walkscript.resync" and op[2].character == obj.name and not op[2].force
+    assert op[3]                                   # enabled: something moved
     # re-synced, the flag goes away and the new frames show
     assert bpy.ops.walkscript.resync() == {'FINISHED'}
     layout = LayoutRecorder()
     panel.draw(SimpleNamespace(layout=layout), bpy.context)
     assert "frames 120 - 181" in layout.labels()
     assert not [t for t in layout.labels() if t.startswith("moved:")]
+    (op,) = [e for e in layout.log if e[0] == "operator"]
+    assert not op[3]                               # greyed out: nothing to re-sync
     assert strip.name == "narration"
 
 

@@ -139,9 +139,10 @@ class WALKSCRIPT_PT_sync(bpy.types.Panel):
             layout.label(text="The script has no timeline anchors")
         sub = layout.row()
         sub.alert = any_moved
+        sub.enabled = any_moved          # nothing moved: nothing to re-sync
         op = sub.operator(WALKSCRIPT_OT_resync.bl_idname, icon='FILE_REFRESH')
         op.character = obj.name
-        op.force = not any_moved
+        op.force = False
 
 
 def _wrap(text: str, width: int = 48):
