@@ -54,7 +54,7 @@ def main(argv=None) -> int:
 
         def fake(plan, fps):
             tl = plan.timeline
-            m, _ = synthetic_motion("walk from(-1,0,0) to(1,0,0) during 2.0", fps=fps)
+            m, _ = synthetic_motion("walk from(-1,0,0) to(1,0,0) during 3.0", fps=fps)
             n = int(np.ceil((tl.end - tl.start) * fps - 1e-9)) + 1
             idx = np.arange(n) % len(m.times)
             return Motion(fps=fps, times=tl.start + np.arange(n) / fps,

@@ -37,7 +37,7 @@ def quat_mul(a, b):
                      aw * bz + ax * by - ay * bx + az * bw], axis=-1)
 
 
-def synthetic_motion(text: str = "walk from(-1,0,0) to(1,0,0) during 2.0", fps: float = 24.0,
+def synthetic_motion(text: str = "walk from(-1,0,0) to(1,0,0) during 3.0", fps: float = 24.0,
                      seed: int = 0, height: float = 1.70, amplitude: float = 0.8):
     """A real plan (the planner) with a made-up body motion: every axis swinging through
     most of its range, a root that travels, yaws and tilts. Exercises every joint rotation

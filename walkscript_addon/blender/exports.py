@@ -267,7 +267,7 @@ def export_glb(obj, filepath, *, report=None) -> str:
                 export_optimize_animation_size=True, export_reset_pose_bones=True,
                 export_anim_single_armature=True, export_def_bones=False,
                 export_leaf_bone=False, export_rest_position_armature=True,
-                export_skins=True, export_morph=False,
+                export_skins=False, export_morph=False,
                 export_optimize_disable_viewport=True))
         if 'FINISHED' not in res:
             raise ExportError(f"Blender's glTF exporter did not finish: {res}")
