@@ -415,3 +415,11 @@ def test_motion_zmp_recomputed_from_the_motion_com_stays_in_the_support_polygon(
     end = np.searchsorted(m.times, plan.timeline.end - 1e-9)
     for i, t in ((0, plan.timeline.start), (min(end, len(m.times) - 1), plan.timeline.end)):
         assert np.linalg.norm(m.com[i, [0, 2]] - _feet_midpoint(plan, t)) <= POS_TOL
+
+
+def test_a_script_that_only_waits_stands_still():
+    plan, traj = _generated("wait 2.5\n")
+    assert traj.segments == () and traj.rest_spans == ((0.0, 2.5),)
+    t = np.linspace(0.0, 2.5, 11)
+    assert np.allclose(traj.sample(t)[:, [0, 2]], _feet_midpoint(plan, 1.0), atol=1e-12)
+    assert _inside_share(plan, traj.times, traj.zmp) == 1.0

@@ -283,26 +283,6 @@ def _convex_hull(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
-def _closest_in(poly: np.ndarray, pts: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-    """For points (m, 2) and counter-clockwise convex polygons, one (k, 2) for all points
-    or one per point (m, k, 2), repeated vertices allowed: the closest point of the
-    polygon to each point and the distance to it (0 inside)."""
-    a = poly if poly.ndim == 3 else poly[None]         # (m|1, k, 2)
-    b = np.roll(a, -1, axis=1)
-    e = b - a
-    rel = pts[:, None, :] - a                          # (m, k, 2)
-    cross = e[..., 0] * rel[..., 1] - e[..., 1] * rel[..., 0]
-    inside = np.all(cross >= -1e-12, axis=1)           # left of every edge
-    el2 = np.maximum(np.sum(e * e, axis=2), 1e-30)
-    u = np.clip(np.sum(rel * e, axis=2) / el2, 0.0, 1.0)
-    closest = a + u[..., None] * e                     # (m, k, 2)
-    d2 = np.sum((pts[:, None, :] - closest) ** 2, axis=2)
-    j = np.argmin(d2, axis=1)
-    rows = np.arange(len(pts))
-    near = np.where(inside[:, None], pts, closest[rows, j])
-    return near, np.where(inside, 0.0, np.sqrt(d2[rows, j]))
-
-
 def _contact_index(plan: FootprintPlan, foot: str, times: np.ndarray
                    ) -> Tuple[Tuple[Footprint, ...], np.ndarray]:
     """Per time, the index (into plan.for_foot(foot)) of the footprint that foot stands on
@@ -995,8 +975,8 @@ def com_trajectory(plan: FootprintPlan, dt: float = 0.01) -> ComTrajectory:
             rest(r0, r1, mid)
         if k + 1 < len(merged):
             s0, s1 = r1, merged[k + 1][0]
-            times, x, v, a, r, n_window = _solve_segment(plan, s0, s1, kt, kp, mid, merged[k + 1][2],
-                                                  kz, dt)
+            times, x, v, a, r, n_window = _solve_segment(
+                plan, s0, s1, kt, kp, mid, merged[k + 1][2], kz, dt)
             parts_t.append(times)
             parts_x.append(x)
             parts_v.append(v)
