@@ -423,3 +423,18 @@ def test_a_script_that_only_waits_stands_still():
     t = np.linspace(0.0, 2.5, 11)
     assert np.allclose(traj.sample(t)[:, [0, 2]], _feet_midpoint(plan, 1.0), atol=1e-12)
     assert _inside_share(plan, traj.times, traj.zmp) == 1.0
+
+
+def test_the_support_constraint_is_what_keeps_a_brisk_start_on_the_feet(monkeypatch):
+    """Without the support-constrained windows the plain least-squares pendulum leaves
+    the feet when the seed starts (it asks more push than the heels give); with them it
+    stays on the feet and keeps the same rest states."""
+    plan, traj = _generated(SEED)
+    assert traj.constrained_nodes > 0
+    monkeypatch.setattr(com_mod, "_enforce_support", lambda *args, **kw: 0)
+    plain = com_trajectory(plan)
+    assert plain.constrained_nodes == 0
+    d_plain = support_distance(plan, plain.times, plain.zmp)
+    d = support_distance(plan, traj.times, traj.zmp)
+    assert d_plain.max() > 0.01 and d.max() < 0.002
+    assert np.allclose(plain.sample([0.0, 10.0]), traj.sample([0.0, 10.0]))
