@@ -115,7 +115,7 @@ def axes():
     for s, side in (("l", "left"), ("r", "right")):
         m = 1 if s == "l" else -1   # mirror sign for sideways/twist axes
         lo_open, hi_open = (-30, 45) if m > 0 else (-45, 30)
-        a(f"{s}_hip_flex", f"{s}_hip", "x", "raise thigh", -30, 120, "thigh forward (flexion)")
+        a(f"{s}_hip_flex", f"{s}_hip", "x", "raise thigh", -40, 120, "thigh forward (flexion)")
         a(f"{s}_hip_abduct", f"{s}_hip", "z", "open leg", lo_open, hi_open,
           "foot toward the figure's left (+X): " + ("abduction" if m > 0 else "adduction"))
         a(f"{s}_hip_twist", f"{s}_hip", "y", "twist leg", -45, 45,

@@ -67,7 +67,8 @@ SWING_REACH_SOFT = 0.01          # m, softness of the swing foot's pull-in at fu
 SWING_PULL_EDGE = 0.15           # swing fraction over which the pull-in fades at both ends
 PELVIS_GRID_DT = 0.01            # s, internal grid of the reach drop (frame-rate independent)
 MIN_KNEE_FLOOR = np.radians(0.5)  # frames: the drop interpolated from the grid never leaves less
-DROP_RATE = 0.5                  # m/s, fastest the reach drop changes (before smoothing)
+DROP_RATE = 0.5                  # m/s, fastest the pelvis comes down for a reach (before smoothing)
+DROP_RISE = 2.0                  # x DROP_RATE: it may rise faster once the need has passed
 DROP_SPREAD = 0.03               # s, running-max radius of the reach drop
 DROP_SMOOTH = 0.02               # s, Gaussian sigma of the reach drop
 STAND_SINK = 0.004               # x H/1.70 m below the rest pelvis height when standing
@@ -165,8 +166,8 @@ def _smooth_drop(t: np.ndarray, need: np.ndarray) -> np.ndarray:
     or goes up faster than DROP_RATE, so it starts in time), then Gaussian smoothing."""
     m = gait.max_filter(t, need, DROP_SPREAD)
     c = DROP_RATE * (t - t[0])
-    fwd = np.maximum.accumulate(m + c) - c
-    bwd = (np.maximum.accumulate((m - c)[::-1]) + c[::-1])[::-1]
+    fwd = np.maximum.accumulate(m + DROP_RISE * c) - DROP_RISE * c   # rising again after a need
+    bwd = (np.maximum.accumulate((m - c)[::-1]) + c[::-1])[::-1]     # coming down before one
     env = np.maximum(fwd, bwd)
     return np.maximum(gait.gaussian_smooth(t, env, DROP_SMOOTH), need)
 
