@@ -138,8 +138,22 @@ def wrap_angle(a):
 
 
 def foot_rotation(yaw, pitch):
-    """World rotation of the foot relative to its rest pose: heading yaw, pitch toes-up."""
-    return axis_rotation("y", yaw) @ axis_rotation("x", -np.asarray(pitch))
+    """World rotation of the foot relative to its rest pose: heading yaw, pitch toes-up,
+    i.e. R_y(yaw) @ R_x(-pitch), written out."""
+    yaw, pitch = np.broadcast_arrays(np.asarray(yaw, dtype=float), np.asarray(pitch, dtype=float))
+    c, s = np.cos(yaw), np.sin(yaw)
+    ca, sa = np.cos(pitch), -np.sin(pitch)
+    out = np.empty(yaw.shape + (3, 3))
+    out[..., 0, 0] = c
+    out[..., 0, 1] = s * sa
+    out[..., 0, 2] = s * ca
+    out[..., 1, 0] = 0.0
+    out[..., 1, 1] = ca
+    out[..., 1, 2] = -sa
+    out[..., 2, 0] = -s
+    out[..., 2, 1] = c * sa
+    out[..., 2, 2] = c * ca
+    return out
 
 
 # ------------------------------------------------------------------------ foot geometry
