@@ -10,7 +10,8 @@ import pytest
 from walkscript_addon.core.errors import ScriptError
 from walkscript_addon.core.figure import Figure
 from walkscript_addon.core.plan import footprints_from_json, plan_to_json
-from walkscript_addon.core.planner import (TURN_LIMIT, double_support_fraction,
+from walkscript_addon.core.planner import (INIT_WEIGHT, STOP_WEIGHT, TURN_LIMIT,
+                                           double_support_fraction,
                                            feasible_duration_range, plan_footsteps,
                                            step_time_range)
 from walkscript_addon.core.script import parse
@@ -126,11 +127,18 @@ def centre_of(f, w):
 
 
 def test_seed_step_time_times_length_is_constant(seed):
+    """The seed's rule t_step * l_step = const holds for every walking step; the first
+    step's time also holds the initial weight shift (INIT_WEIGHT steady step times)."""
     w = seed.figure.step_width
     xs = [centre_of(f, w)[0] for f in seed.footprints]
+    steps = walking_steps(seed)
+    v = max(f.speed for f, _ in steps)
+    steady_time = [tau for f, tau in steps if f.speed == v][0]
     products = []
-    for f, tau in walking_steps(seed):
+    for k, (f, tau) in enumerate(steps):
         length = xs[f.index] - xs[f.index - 1]
+        if k == 0:
+            tau -= INIT_WEIGHT * steady_time
         products.append(tau * length)
     assert len(products) >= 10
     assert max(products) - min(products) < 1e-9 * max(products)
@@ -158,7 +166,7 @@ def test_seed_contact_windows_and_boulic_split(seed):
 # -- distances and durations ---------------------------------------------------------------
 
 @pytest.mark.parametrize("text", [
-    "walk from(0,0,0) to(0.3,0,0) during 1.5",
+    "walk from(0,0,0) to(0.3,0,0) during 2.0",
     "walk from(0,0,0) to(0,0,1.5) during 2.5 leftfirst",
     "walk from(2,0,3) to(-1,0,-1) during 6.0\nturn.to(1,0,1)",
     "walk from(0,0,0) to(500,0,0) during 600",
@@ -173,7 +181,7 @@ def test_walks_short_and_long_arrive_exactly(text):
 
 
 def test_a_0_3_m_walk_is_one_step_and_a_close():
-    plan = plan_of("walk from(0,0,0) to(0.3,0,0) during 1.5")
+    plan = plan_of("walk from(0,0,0) to(0.3,0,0) during 2.0")
     placed = [f for f in plan.footprints if f.command == 0]
     assert [f.foot for f in placed] == ["right", "left"]
     assert placed[0].position[0] == pytest.approx(0.3, abs=1e-12)
@@ -212,9 +220,9 @@ def test_long_standalone_turn_adds_steps_but_keeps_steps_walkable():
     plan = plan_of("turn.to(1,0,0) during 6")
     placed = [f for f in plan.footprints if f.command == 0]
     _, slow = step_time_range(plan.figure.hip_height)
-    assert len(placed) >= math.ceil(6 / slow)
+    assert len(placed) >= math.ceil(6 / slow - INIT_WEIGHT - STOP_WEIGHT)
     lands = [0.0] + [f.t_land for f in placed]
-    assert max(np.diff(lands)) <= slow + 1e-12
+    assert max(np.diff(lands)[1:]) <= slow + 1e-12     # the first also holds the weight shift
     assert plan_violations(plan) == []
 
 
@@ -477,7 +485,9 @@ def test_a_short_walk_too_quick_for_any_cadence():
     with pytest.raises(ScriptError) as info:
         plan_of("walk from(0,0,0) to(0.3,0,0) during 0.9")
     e = info.value
-    assert e.message.startswith("walk of 0.30 m needs between 1.26 s and 8.74 s; got 0.9 s: "
+    lo, hi = feasible_duration_range(0.3)
+    assert e.message.startswith(f"walk of 0.30 m needs between {math.ceil(lo * 100) / 100:.2f} s "
+                                f"and {math.floor(hi * 100) / 100:.2f} s; got 0.9 s: "
                                 "its steps would take ")
     assert "quicker than walking allows (a steady step takes at least 0.440 s)" in e.message
 

@@ -7,8 +7,9 @@ import numpy as np
 from hypothesis import given, settings, strategies as st
 
 from walkscript_addon.core.figure import Figure
-from walkscript_addon.core.planner import (feasible_duration_range, plan_footsteps,
-                                           step_time_range, TURN_LIMIT)
+from walkscript_addon.core.planner import (INIT_WEIGHT, STOP_WEIGHT, TURN_LIMIT,
+                                           feasible_duration_range, plan_footsteps,
+                                           step_time_range)
 from walkscript_addon.core.script import Script, Timing, Turn, Walk
 from walkscript_addon.core.timeline import resolve, wrap_angle
 
@@ -101,7 +102,7 @@ def test_random_turn_on_the_spot(start, target, stretch, first):
         target = start + 0.5
     delta = abs(wrap_angle(target - start))
     fast, _ = step_time_range(fig.hip_height)
-    T = stretch * (math.ceil(delta / TURN_LIMIT - 1e-9) + 1) * fast
+    T = stretch * (math.ceil(delta / TURN_LIMIT - 1e-9) + 1 + INIT_WEIGHT + STOP_WEIGHT) * fast
     script = Script((Walk(to=(2 * math.sin(start), 0.0, 2 * math.cos(start)),
                           start=(0.0, 0.0, 0.0), timing=Timing(during=4.0)),
                      Turn(facing=unit(target), timing=Timing(during=T), first_foot=first)))

@@ -37,9 +37,13 @@ side, so the first step's length is the first foot's travel).
 4. Step times: tau_i = K * omega_i with weight omega_i = 1 / r_i for the walking steps
    (time in proportion to the reciprocal of step length, seed), omega = 1 for a turning
    step on the spot (a steady step's time), omega = 1/0.7 for the closing step (as long
-   as the first, termination mirroring initiation). K = T / sum(omega), so the command
-   takes exactly T; the last footprint's t_lift is exactly the command's end.
-   tau_i * lambda_i = K l is the same for every walking step.
+   as the first, termination mirroring initiation). A command's first step also holds
+   the weight shift from standing (+ INIT_WEIGHT = 0.15) and the closing step the
+   settling at rest (+ STOP_WEIGHT = 0.1): the linear inverted pendulum needs that time to
+   get the CoM going and to stop it over the feet (docs/com.md). K = T / sum(omega), so
+   the command takes exactly T; the last footprint's t_lift is exactly the command's end.
+   tau_i * lambda_i = K l is the same for every walking step (the first step counted
+   from the end of its extra weight shift).
 5. True speed per step: v_i = lambda_i / tau_i = r_i^2 l / K (rises 0.49, 0.81, 1 of the
    steady speed, holds, falls). RV_i = v_i / p.
 6. Contacts per step, from Boulic at RV_i: the double-support fraction of a step is
@@ -51,7 +55,8 @@ side, so the first step's length is the first foot's travel).
    foot's heel rises (t_lift) 60 % of the way through the single support that precedes
    its toe-off (about 34 % of the cycle at normal speed; Perry: heel rise near 31 %).
    Gait initiation: the first foot toes off after an anticipatory postural adjustment of
-   0.35 tau_1 (0.3-0.6 s in the literature), its heel rising half way through it.
+   INIT_WEIGHT K + 0.35 of the rest of the first step (about 0.37 s in the seed example;
+   0.3-0.6 s in the literature), its heel rising half way through it.
    Closing step: after the trailing foot's toe-off, 50 % of the remaining time is swing,
    15 % heel rocker, 35 % the final double support at rest (so the last footprint lands
    well before the end); the final pair then stays planted: t_lift = t_off = the end of
@@ -63,7 +68,8 @@ side, so the first step's length is the first foot's travel).
    model has no data and walking turns into shuffling), and the time unit K (a steady
    step's time) must lie in the steady step-time range 0.672/sqrt(RV) for RV in
    [VR_MIN, RV at Froude 0.5] (0.44 s to 1.34 s at 1.70 m): this is what limits very short
-   walks, whose few steps cannot lengthen to match a high cadence. A walk of at most 4
+   walks, whose few steps cannot lengthen to match a high cadence; and no step may be
+   longer than Boulic's length at the Froude limit, 0.672 sqrt(RV_max) p (0.92 m). A walk of at most 4
    steps has no steady phase; it is "too slow" only by the cadence limit (a slow step of
    30 cm is still walking). Otherwise a ScriptError at the walk's 'during'/'until' names
    the feasible duration range for that distance: for a fixed step count every limit is
@@ -88,7 +94,8 @@ increments of at most 45 deg:
   turns to (an open step, see timeline.resolve);
 - a standalone turn (or a zero-length walk that changes facing) steps on the spot:
   m = ceil(|D|/45) turning steps plus the closing step, more steps if a step would take
-  longer than the slowest steady step (0.672/sqrt(VR_MIN) s), all of equal time; a step
+  longer than the slowest steady step (0.672/sqrt(VR_MIN) s), all of equal time but for
+  the weight shift on the first and the settling on the last (as for walks); a step
   faster than the fastest steady step (0.672/sqrt(RV at Froude 0.5)) is an error.
 Feet are placed at the step's centre point +-w/2 along the foot's own right vector
 (right foot on the right); walking centre points lie on the straight path from `from` to
@@ -129,11 +136,13 @@ STEP_COEF = 0.672            # seed: steady step length = 0.672 sqrt(VR) p
 SEED_EXTRA = 1.0             # seed: provisional speed (L + 1.0 p) / T
 RAMP = (0.7, 0.9)            # acceleration (and, mirrored, deceleration) step factors
 TURN_WEIGHT = 1.0            # time weight of a turning step on the spot
-CLOSE_WEIGHT = 1.0 / RAMP[0]  # time weight of the closing step
+INIT_WEIGHT = 0.15           # extra weight of a command's first step: the weight shift
+STOP_WEIGHT = 0.1            # extra weight of the closing step: settling at rest
+CLOSE_WEIGHT = 1.0 / RAMP[0] + STOP_WEIGHT   # time weight of the closing step
 FROUDE_MAX = 0.5             # walk-to-run transition
 VR_MIN = 0.25                # slowest relative steady speed we call walking
 TURN_LIMIT = math.radians(45.0)
-APA_FRACTION = 0.35          # gait initiation: anticipatory postural adjustment / tau_1
+APA_FRACTION = 0.35          # the rule part of the first step spent in the weight shift
 HEEL_ROCKER = 2.0 / 3.0      # part of the double support before foot flat
 HEEL_RISE = 0.6              # heel rise this far through the preceding single support
 CLOSE_SWING, CLOSE_ROCKER = 0.5, 0.15
@@ -146,6 +155,12 @@ _OTHER = {"right": "left", "left": "right"}
 def vr_max(p: float) -> float:
     """Relative speed at the Froude limit: v^2/(g p) = FROUDE_MAX."""
     return math.sqrt(FROUDE_MAX * GRAVITY / p)
+
+
+def max_step_length(p: float) -> float:
+    """Boulic's step length at the Froude limit, 0.672 sqrt(RV_max) p: no walking step is
+    longer (0.92 m at 1.70 m)."""
+    return STEP_COEF * math.sqrt(vr_max(p)) * p
 
 
 def step_time_range(p: float) -> Tuple[float, float]:
@@ -264,6 +279,7 @@ def _step_count_table(L: float, extra: float, p: float):
     t_fast_step, t_slow_step = step_time_range(p)
     speed_time = rmax ** 2 * l * sw            # v_peak * T
     t_fast = np.maximum(speed_time / (vr_max(p) * p), t_fast_step * sw)
+    t_fast = np.where(rmax * l > max_step_length(p) * (1 + 1e-12), np.inf, t_fast)
     t_slow = t_slow_step * sw
     t_slow = np.where(n > 4, np.minimum(t_slow, speed_time / (VR_MIN * p)), t_slow)
     return n, t_fast, t_slow, sr, sw
@@ -273,7 +289,7 @@ def walk_layout(L: float, T: float, d0: float, d1: float, p: float) -> WalkLayou
     """The step layout of a walk: the seed-consistent step count (step 3), or, if that
     count cannot be walked in T, the best-matching count that can (if any)."""
     n_a, n_b = _turn_counts(d0, d1)
-    extra = (n_a + n_b) * TURN_WEIGHT + CLOSE_WEIGHT
+    extra = (n_a + n_b) * TURN_WEIGHT + CLOSE_WEIGHT + INIT_WEIGHT
     lay = _layout_for(L, T, _choose_step_count(L, T, extra, p), n_a, n_b, extra)
     if walk_problem(lay, p) is None:
         return lay
@@ -290,9 +306,13 @@ def walk_problem(lay: WalkLayout, p: float) -> Optional[Tuple[str, str]]:
     """None if the layout is walkable, else ('fast' | 'slow', why)."""
     v = lay.peak_speed
     t_fast, t_slow = step_time_range(p)
+    longest = lay.l * (1.0 if lay.n > 4 else (RAMP[1] if lay.n >= 3 else RAMP[0]))
     if v > vr_max(p) * p * (1 + 1e-12):
         return "fast", (f"its steady speed would be {v:.2f} m/s, Froude number "
                         f"{v * v / (GRAVITY * p):.2f} above {FROUDE_MAX} (that is running)")
+    if longest > max_step_length(p) * (1 + 1e-12):
+        return "fast", (f"its steps would be {longest:.2f} m long, longer than walking allows "
+                        f"(at most {max_step_length(p):.2f} m)")
     if lay.K < t_fast * (1 - 1e-12):
         return "fast", (f"its steps would take {lay.K:.3f} s each, quicker than walking allows "
                         f"(a steady step takes at least {t_fast:.3f} s)")
@@ -313,7 +333,7 @@ def feasible_duration_range(distance: float, figure: Figure = Figure(), start_tu
     whenever one exists, so every duration in the range plans)."""
     p = figure.hip_height
     n_a, n_b = _turn_counts(start_turn, end_turn)
-    extra = (n_a + n_b) * TURN_WEIGHT + CLOSE_WEIGHT
+    extra = (n_a + n_b) * TURN_WEIGHT + CLOSE_WEIGHT + INIT_WEIGHT
     _, t_fast, t_slow, _, _ = _step_count_table(distance, extra, p)
     ok = t_fast <= t_slow
     if not ok.any():
@@ -352,7 +372,13 @@ def _timing_loc(tc: TimedCommand) -> Tuple[int, int]:
     return loc_of(tm.loc_during, tm.loc_until, tm.loc_at, tc.command.loc)
 
 
-def _contacts(T0: float, land: np.ndarray, tau_c: float, phi: np.ndarray):
+def apa_share(first_weight: float) -> float:
+    """Share of a command's first step (rule weight ``first_weight`` plus INIT_WEIGHT)
+    spent in the weight shift before the first foot leaves the ground."""
+    return (INIT_WEIGHT + APA_FRACTION * first_weight) / (INIT_WEIGHT + first_weight)
+
+
+def _contacts(T0: float, land: np.ndarray, tau_c: float, phi: np.ndarray, apa: float):
     """Contact times of one command's N = len(land) + 1 steps (the last is the closing one).
 
     land[i]: t_land of footprint i (i < N-1); phi[i]: double-support fraction of step i.
@@ -365,7 +391,7 @@ def _contacts(T0: float, land: np.ndarray, tau_c: float, phi: np.ndarray):
     D = phi[:N - 1] * np.minimum(tau, DS_NEXT_CAP * tau_next)
     strike = land - HEEL_ROCKER * D
     off_prev = np.empty(N)
-    off_prev[0] = T0 + APA_FRACTION * tau[0]
+    off_prev[0] = T0 + apa * tau[0]
     off_prev[1:] = land + (1.0 - HEEL_ROCKER) * D
     lift_prev = np.empty(N)
     lift_prev[0] = T0 + 0.5 * (off_prev[0] - T0)
@@ -394,13 +420,14 @@ def _right(h: np.ndarray) -> np.ndarray:
 class _Steps:
     """Arrays describing the N steps of one command (the last is the closing step)."""
 
-    def __init__(self, centre, heading, land, tau_c, phi, speed):
+    def __init__(self, centre, heading, land, tau_c, phi, speed, apa):
         self.centre = centre        # (N, 3)
         self.heading = heading      # (N,)
         self.land = land            # (N-1,) t_land of all but the closing footprint
         self.tau_c = tau_c          # closing step time
         self.phi = phi              # (N,)
         self.speed = speed          # (N,)
+        self.apa = apa              # share of the first step spent in the weight shift
 
 
 def _walk_steps(tc: TimedCommand, figure: Figure) -> _Steps:
@@ -433,6 +460,7 @@ def _walk_steps(tc: TimedCommand, figure: Figure) -> _Steps:
     n, n_a, n_b = lay.n, lay.n_a, lay.n_b
     r = ramp_factors(n)
     omega = np.concatenate([np.full(n_a, TURN_WEIGHT), 1.0 / r, np.full(n_b, TURN_WEIGHT)])
+    omega[0] += INIT_WEIGHT
     tau = lay.K * omega
     land = tc.start + np.cumsum(tau)
     tau_c = tc.end - land[-1]
@@ -468,7 +496,8 @@ def _assemble_walk(tc, figure, n, n_a, n_b, arrival_turns, lam, land, tau_c, spe
     inplace = np.r_[0:n_a, n_a + n:N - 1]
     phi[inplace] = double_support_fraction((STEP_COEF / tau[inplace]) ** 2)
     phi[-1] = phi[-2]               # (the closing step has its own fixed split)
-    return _Steps(centre, heading, land, tau_c, phi, speed)
+    first_weight = TURN_WEIGHT if n_a else 1.0 / RAMP[0]
+    return _Steps(centre, heading, land, tau_c, phi, speed, apa_share(first_weight))
 
 
 def _beat_steps(tc, figure, L, d, th_d, th0, d0, d1, A, B) -> _Steps:
@@ -487,6 +516,9 @@ def _beat_steps(tc, figure, L, d, th_d, th0, d0, d1, A, B) -> _Steps:
     r = ramp_factors(n)
     lam = r * (L / r.sum())
     tau = np.diff(beats, prepend=tc.start)
+    first_weight = TURN_WEIGHT if n_a else 1.0 / r[0]
+    tau_rule = tau.copy()       # the first step's time without the weight shift
+    tau_rule[0] *= first_weight / (first_weight + INIT_WEIGHT)
     t_fast, t_slow = step_time_range(p)
     v_hi = vr_max(p) * p
 
@@ -494,15 +526,15 @@ def _beat_steps(tc, figure, L, d, th_d, th0, d0, d1, A, B) -> _Steps:
         return f"beat {i + 1} at {fmt_time(beats[i])} s"
 
     for i in list(range(n_a)) + list(range(n_a + n, m)):
-        if tau[i] < t_fast - 1e-12:
+        if tau_rule[i] < t_fast - 1e-12:
             raise ScriptError(f"{beat_name(i)} comes too soon: a turning step on the spot in "
-                              f"{tau[i]:.3f} s is faster than walking allows (at least "
+                              f"{tau_rule[i]:.3f} s is faster than walking allows (at least "
                               f"{t_fast:.3f} s)", *loc)
-        if tau[i] > t_slow + 1e-12:
+        if tau_rule[i] > t_slow + 1e-12:
             raise ScriptError(f"{beat_name(i)} comes too late: a turning step on the spot in "
-                              f"{tau[i]:.3f} s is slower than walking allows (at most "
+                              f"{tau_rule[i]:.3f} s is slower than walking allows (at most "
                               f"{t_slow:.3f} s)", *loc)
-    v = lam / tau[n_a:n_a + n]
+    v = lam / tau_rule[n_a:n_a + n]
     for k in range(n):
         i = n_a + k
         if v[k] > v_hi * (1 + 1e-12):
@@ -521,7 +553,7 @@ def _beat_steps(tc, figure, L, d, th_d, th0, d0, d1, A, B) -> _Steps:
                           f"bring the feet together before the walk ends at "
                           f"{fmt_time(tc.end)} s; that needs at least {close_min:.3f} s", *loc)
     tau_c = min(tau_c, t_slow * CLOSE_WEIGHT)   # a slow close finishes early, then stands
-    speed = np.concatenate([np.zeros(n_a), v, np.zeros(m - n_a - n + 1)])
+    speed = np.concatenate([np.zeros(n_a), lam / tau[n_a:n_a + n], np.zeros(m - n_a - n + 1)])
     return _assemble_walk(tc, figure, n, n_a, m - n_a - n, arrival_turns, lam, beats, tau_c,
                           speed, A, B, d, th_d, th0, d0, d1)
 
@@ -541,24 +573,29 @@ def _turn_steps(tc: TimedCommand, figure: Figure) -> _Steps:
     T = tc.end - tc.start
     t_fast, t_slow = step_time_range(p)
     m_min = max(1, math.ceil(abs(delta) / TURN_LIMIT - 1e-9))
-    N = max(m_min + 1, math.ceil(T / t_slow - 1e-12))
-    tau = T / N
+    ends = INIT_WEIGHT + STOP_WEIGHT     # the weight shift and the settling, in step times
+    N = max(m_min + 1, math.ceil(T / t_slow - ends - 1e-12))
+    tau = T / (N + ends)
     if tau < t_fast - 1e-12:
-        need = (m_min + 1) * t_fast
+        need = (m_min + 1 + ends) * t_fast
         what = "turn on the spot" if tc.kind == "turn" else "turn on the spot (zero-length walk)"
         raise ScriptError(f"{what} of {math.degrees(abs(delta)):.0f} deg needs at least "
                           f"{math.ceil(need * 100) / 100:.2f} s ({m_min + 1} steps of at least "
-                          f"{t_fast:.2f} s, at most {math.degrees(TURN_LIMIT):.0f} deg each); "
-                          f"got {fmt_time(T)} s", *_timing_loc(tc))
+                          f"{t_fast:.2f} s, at most {math.degrees(TURN_LIMIT):.0f} deg each, "
+                          f"and the weight shifts at start and stop); got {fmt_time(T)} s",
+                          *_timing_loc(tc))
     m = N - 1
-    land = tc.start + tau * np.arange(1, N)
-    land[-1] = tc.start + tau * (N - 1)
+    weights = np.ones(N)
+    weights[0] += INIT_WEIGHT
+    weights[-1] += STOP_WEIGHT
+    land = tc.start + tau * np.cumsum(weights[:-1])
     heading = np.empty(N)
     heading[:m] = th0 + delta * np.arange(1, m + 1) / m
     heading[-1] = th0 + delta
     centre = np.tile(np.array(tc.start_pos, dtype=float), (N, 1))
     phi = np.full(N, float(double_support_fraction((STEP_COEF / tau) ** 2)))
-    return _Steps(centre, heading, land, tc.end - land[-1], phi, np.zeros(N))
+    return _Steps(centre, heading, land, tc.end - land[-1], phi, np.zeros(N),
+                  apa_share(TURN_WEIGHT))
 
 
 # ---------------------------------------------------------------------------------------
@@ -604,7 +641,8 @@ def _tup(v) -> Tuple[float, float, float]:
 def _apply(steps: _Steps, tc: TimedCommand, pair: Dict[str, _Rec], recs: List[_Rec],
            w: float) -> None:
     N = len(steps.heading)
-    strike, land, lift_prev, off_prev = _contacts(tc.start, steps.land, steps.tau_c, steps.phi)
+    strike, land, lift_prev, off_prev = _contacts(tc.start, steps.land, steps.tau_c, steps.phi,
+                                                  steps.apa)
     feet = [tc.first_foot if i % 2 == 0 else _OTHER[tc.first_foot] for i in range(N)]
     side = np.where(np.array(feet) == "right", 1.0, -1.0)
     pos = steps.centre + (0.5 * w * side)[:, None] * _right(steps.heading)
