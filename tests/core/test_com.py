@@ -425,11 +425,74 @@ def test_a_script_that_only_waits_stands_still():
     assert _inside_share(plan, traj.times, traj.zmp) == 1.0
 
 
+def _hand_laid_walk(distance=10.0, duration=10.0, shift=0.35, height=1.70) -> "FootprintPlan":
+    """A straight walk along +x laid by hand (independent of the planner): steps ramp
+    0.5, 0.8, 1, ..., 1, 0.8, 0.5 of the steady length, a closing step beside the last
+    one, Boulic's swing / double-support split, a weight shift of ``shift`` seconds
+    before the first lift and after the last strike."""
+    from walkscript_addon.core.figure import Figure
+    from walkscript_addon.core.plan import Footprint, FootprintPlan
+    from walkscript_addon.core.script import Walk
+    from walkscript_addon.core.timeline import TimedCommand, Timeline
+    fig = Figure(height)
+    p = fig.hip_height
+    rv = (distance + p) / duration / p
+    steady = 0.672 * math.sqrt(rv) * p
+    n = max(3, math.ceil(distance / steady) + 1)
+    ramp = np.ones(n)
+    ramp[[0, -1]], ramp[[1, -2]] = 0.5, 0.8
+    lengths = ramp / ramp.sum() * distance
+    dc = 1.346 * math.sqrt(rv) / rv
+    swing = (dc - (0.752 * dc - 0.143)) / (dc / 2)          # swing share of a step
+    lengths = np.append(lengths, 0.0)                        # the closing step
+    durations = np.sqrt(np.append(lengths[:-1], lengths[0]) / lengths.max())
+    durations *= (duration - 2 * shift) / durations.sum()
+    half = fig.step_width / 2
+    side = {"left": -half, "right": half}                    # walking +x: left is -z
+    feet = {f: dict(foot=f, x=0.0, strike=0.0, command=-1, speed=0.0) for f in side}
+    done, t, along, foot = [], shift, 0.0, "right"
+    for length, du in zip(lengths, durations):
+        along += length
+        prev = feet[foot]
+        prev["off"] = t
+        done.append(prev)
+        feet[foot] = dict(foot=foot, x=along, strike=t + swing * du, command=0,
+                          speed=length / du)
+        t += du
+        foot = "left" if foot == "right" else "right"
+    for f in feet.values():
+        f["off"] = duration
+        done.append(f)
+    done.sort(key=lambda f: (f["strike"], f["foot"] == "left"))
+    prints = []
+    for i, f in enumerate(done):
+        span = f["off"] - f["strike"]
+        land = f["strike"] if f["command"] < 0 else f["strike"] + 0.1 * span
+        lift = f["off"] if f["off"] == duration else f["off"] - 0.25 * span
+        prints.append(Footprint(i, f["foot"], (f["x"], 0.0, side[f["foot"]]), (1.0, 0.0, 0.0),
+                                f["strike"], land, max(lift, land + 1e-6), f["off"],
+                                f["command"], f["speed"]))
+    walk = TimedCommand(0, Walk(to=(distance, 0.0, 0.0)), "walk", 0.0, duration,
+                        (0.0, 0.0, 0.0), (distance, 0.0, 0.0), (1.0, 0.0, 0.0),
+                        (1.0, 0.0, 0.0), "right", 1)
+    timeline = Timeline((walk,), 0.0, duration, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0))
+    return FootprintPlan(fig, timeline, tuple(prints))
+
+
+@pytest.mark.parametrize("shift", [0.3, 0.4, 0.6])
+def test_hand_laid_walks_stay_on_the_feet_and_rest_at_the_ends(shift):
+    plan = _hand_laid_walk(shift=shift)
+    traj = com_trajectory(plan)
+    _assert_zmp_inside(plan, traj)
+    _assert_rest_at_ends(plan, traj)
+
+
 def test_the_support_constraint_is_what_keeps_a_brisk_start_on_the_feet(monkeypatch):
     """Without the support-constrained windows the plain least-squares pendulum leaves
-    the feet when the seed starts (it asks more push than the heels give); with them it
-    stays on the feet and keeps the same rest states."""
-    plan, traj = _generated(SEED)
+    the feet when a walk starts briskly (it asks more push than the heels give); with
+    them it stays on the feet and keeps the same rest states."""
+    plan = _hand_laid_walk(shift=0.3)
+    traj = com_trajectory(plan)
     assert traj.constrained_nodes > 0
     monkeypatch.setattr(com_mod, "_enforce_support", lambda *args, **kw: 0)
     plain = com_trajectory(plan)
