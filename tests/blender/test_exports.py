@@ -241,3 +241,13 @@ def test_file_export_menu_entries_and_operators(ws, scene, tmp_path):
     with pytest.raises(RuntimeError, match="humanoid name"):
         bpy.ops.walkscript.export_wrl(filepath=str(tmp_path / "bad.wrl"), humanoid_name="two words")
     assert not (tmp_path / "bad.wrl").exists()
+
+
+def test_an_excluded_character_collection_is_a_clear_error(ws, scene, tmp_path):
+    res = generate(ws, WALKS["seed"])
+    ex = exports_of(ws)
+    bpy.context.view_layer.layer_collection.children[res.collection.name].exclude = True
+    with pytest.raises(ex.ExportError, match="is not in the view layer"):
+        ex.export_glb(res.armature, tmp_path / "walk.glb")
+    assert os.listdir(tmp_path) == []
+    assert scene.frame_start == 1 and scene.frame_end >= 241

@@ -189,7 +189,12 @@ def _export_state(scene, obj, selected, frame_range):
         for o in old_sel:
             o.select_set(False)
         for o in selected:
-            o.select_set(True)
+            try:
+                o.select_set(True)
+            except RuntimeError as e:     # not in the view layer (excluded collection)
+                raise ExportError(f"{o.name!r} is not in the view layer "
+                                  f"{view_layer.name!r}: include the character's collection "
+                                  "to export it") from e
         view_layer.objects.active = obj
         if frame_range is not None:
             # frame_end first when moving the range right, so start <= end always holds
