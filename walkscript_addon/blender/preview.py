@@ -64,8 +64,8 @@ class Sheet:
 
 
 def render_contact_sheet(context, result, filepath: str, *, frames: Sequence[int] = None,
-                         columns: int = 2, tile_width: int = 720, elevation: float = 35.0,
-                         azimuth: float = 10.0) -> Sheet:
+                         columns: int = 2, tile_width: int = 720, elevation: float = 40.0,
+                         azimuth: float = 8.0) -> Sheet:
     """Render ``frames`` (default: 6 spread over the walk) and tile them, first frame
     top-left. Each tile's height follows the walk's framed aspect (within limits)."""
     scene = context.scene
