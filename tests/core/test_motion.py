@@ -287,8 +287,22 @@ def test_a_step_beyond_reach_is_an_error_not_a_pop():
     from dataclasses import replace
     fp[k] = replace(f, position=(f.position[0] + 1.5, 0.0, f.position[2]))
     bad = replace(plan, footprints=tuple(fp))
-    with pytest.raises(ValueError, match="reach"):
+    with pytest.raises(ScriptError, match="reach") as err:
         build_motion(bad, 30, RIG)
+    assert err.value.line == 1 and err.value.col > 1       # at the walk's 'during'
+
+
+def test_a_walk_too_brisk_for_the_body_is_a_script_error():
+    lo, _ = feasible_duration_range(12.0)
+    plan = generate(f"walk from(0,0,0) to(12,0,0) during{lo * 1.001:.3f}\n",
+                    with_motion=False).plan
+    try:
+        m = build_motion(plan, 30, RIG)
+    except ScriptError as e:
+        assert "limits" in str(e) or "reach" in str(e)
+        assert e.line == 1
+    else:                                   # if the body manages it, it does so properly
+        assert np.all(metrics.within_limits(m, RIG))
 
 
 def test_reach_is_resolved_by_a_smooth_pelvis_drop():
@@ -338,7 +352,7 @@ def test_property_walks_keep_every_rule(text, fps):
         m = build_motion(plan, fps, RIG)
     except ValueError as e:
         assert longest > MAX_STEP * plan.figure.hip_height, (str(e), longest)
-        assert "reach" in str(e) or "limits" in str(e)
+        assert isinstance(e, ScriptError) and ("reach" in str(e) or "limits" in str(e))
         return
     po = metrics.pose(m, RIG)
     errs = metrics.contact_errors(m, po)

@@ -35,8 +35,11 @@ Pipeline (all vectorised over frames):
    - head: level, looking along the heading ``HEAD_LEAD`` s ahead (solved for skullbase);
    - standing still: all amplitudes scale with RV, so waits and the ends are a quiet
      stance (slightly bent knees, arms hanging, a faint breath in the chest).
-7. Every angle is checked against its limits; a violation is a ValueError that names
-   the axis and time (the models are built to stay inside, so this is a bug, not input).
+7. Every angle is checked against its limits. A walk the body cannot perform (a planted
+   foot beyond the leg's reach, an axis pushed past its limits - in practice only the
+   briskest walks near the planner's Froude limit, where the pelvis must crouch deeply)
+   is a ScriptError at the command asking for it, naming the axis and the time; nothing
+   is clamped.
 
 Angular speed: the models keep every axis below ``MAX_AXIS_SPEED`` rad/s for walks
 within the planner's feasible range (tests check it at 24, 30 and 60 fps).
@@ -49,6 +52,7 @@ import numpy as np
 
 from . import gait
 from .com import com_trajectory
+from .errors import ScriptError
 from .ik import hip_positions, joint_euler_for_world, leg_ik, max_reach, required_pelvis_drop
 from .motion import Motion
 from .plan import FootprintPlan
@@ -104,6 +108,28 @@ def _yaw_R(yaw):
     return axis_rotation("y", yaw)
 
 
+def _command_loc(plan: FootprintPlan, t: float):
+    """(line, col) of the command running at time t: its timing clause if it has one."""
+    cmds = plan.timeline.commands
+    if not cmds:
+        return 1, 1
+    tc = next((c for c in cmds if c.start - 1e-9 <= t <= c.end + 1e-9), cmds[-1])
+    cmd = tc.command
+    timing = getattr(cmd, "timing", None)
+    for loc in (getattr(timing, "loc_during", None), getattr(timing, "loc_until", None),
+                getattr(timing, "loc_at", None), getattr(cmd, "loc", None)):
+        if loc is not None:
+            return loc.line, loc.col
+    return tc.line, 1
+
+
+def body_limit_error(plan: FootprintPlan, t: float, detail: str) -> ScriptError:
+    """A walk the 34-axis body cannot perform, reported at the command that asks for it."""
+    line, col = _command_loc(plan, t)
+    return ScriptError(f"{detail} at t = {t:.3f} s: the body cannot walk this step "
+                       f"(a longer duration gives shorter, slower steps)", line, col)
+
+
 def _signals(plan: FootprintPlan, rig: Rig, traj, t: np.ndarray) -> dict:
     """Everything the pelvis and the limbs are driven by, at times t."""
     tc = np.minimum(t, plan.timeline.end)
@@ -138,7 +164,7 @@ def _pelvis_before_drop(rig: Rig, plan: FootprintPlan, sig: dict):
     return root, root_R
 
 
-def _reach_need(rig: Rig, root, root_R, feet, t, min_knee) -> np.ndarray:
+def _reach_need(rig: Rig, plan: FootprintPlan, root, root_R, feet, t, min_knee) -> np.ndarray:
     """Per sample, how far the pelvis must come down so every planted (or rolling) foot
     is reached with the knee bent at least min_knee. A foot out of reach even
     horizontally is a ValueError naming the footprint."""
@@ -153,10 +179,10 @@ def _reach_need(rig: Rig, root, root_R, feet, t, min_knee) -> np.ndarray:
         bad = planted & (flat_away > reach)
         if np.any(bad):
             i = int(np.flatnonzero(bad)[0])
-            raise ValueError(
-                f"footprint {int(f.footprint[i])} ({side}) at t = {t[i]:.3f} s is "
-                f"{flat_away[i]:.3f} m from the hip horizontally, beyond the leg's reach "
-                f"({reach:.3f} m): the plan asks for a step the body cannot make")
+            raise body_limit_error(
+                plan, float(t[i]),
+                f"footprint {int(f.footprint[i])} ({side}) is {flat_away[i]:.3f} m from the "
+                f"hip horizontally, beyond the leg's reach ({reach:.3f} m)")
         need = np.maximum(need, np.where(planted, required_pelvis_drop(hip, f.ankle, reach), 0.0))
     return need
 
@@ -196,10 +222,10 @@ def build_motion(plan: FootprintPlan, fps: float, rig: Rig | None = None, *,
         int(np.ceil((times[-1] - plan.timeline.start) / PELVIS_GRID_DT)) + 1) * PELVIS_GRID_DT
     gsig = _signals(plan, rig, traj, grid)
     g_root, g_R = _pelvis_before_drop(rig, plan, gsig)
-    g_need = _reach_need(rig, g_root, g_R, gsig["feet"], grid, MIN_KNEE)
+    g_need = _reach_need(rig, plan, g_root, g_R, gsig["feet"], grid, MIN_KNEE)
     g_drop = _smooth_drop(grid, g_need)
     root, root_R = _pelvis_before_drop(rig, plan, sig)
-    need = _reach_need(rig, root, root_R, feet, times, MIN_KNEE_FLOOR)
+    need = _reach_need(rig, plan, root, root_R, feet, times, MIN_KNEE_FLOOR)
     root[:, 1] -= np.maximum(np.interp(times, grid, g_drop), need)
     ankles = {}
     for s, side in (("l", "left"), ("r", "right")):
@@ -257,9 +283,11 @@ def build_motion(plan: FootprintPlan, fps: float, rig: Rig | None = None, *,
     bad = (angles < lo - 1e-9) | (angles > hi + 1e-9)
     if check_limits and bad.any():
         i, j = np.argwhere(bad)[0]
-        raise ValueError(f"axis {rig.axis_ids[j]} ({rig.axis_names[j]}) leaves its limits "
-                         f"[{np.degrees(lo[j]):.0f}, {np.degrees(hi[j]):.0f}] deg at "
-                         f"t = {times[i]:.3f} s: {np.degrees(angles[i, j]):.1f} deg")
+        raise body_limit_error(
+            plan, float(times[i]),
+            f"axis {rig.axis_ids[j]} ({rig.axis_names[j]}) would need "
+            f"{np.degrees(angles[i, j]):.1f} deg, outside its limits "
+            f"[{np.degrees(lo[j]):.0f}, {np.degrees(hi[j]):.0f}] deg")
 
     return Motion(fps=float(fps), times=times, root_position=root,
                   root_rotation=matrix_to_quat(root_R), angles=angles,
