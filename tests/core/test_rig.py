@@ -208,3 +208,26 @@ def test_fk_root_rotation_turns_the_body(rig):
     sp = sole_world_points(rig, P, W)["left"]
     assert sp["toe"][0, 0] > sp["heel"][0, 0] + 0.2          # toes now point along +X
     assert P[0, rig.joint_index("l_hip"), 2] < 0             # left hip moved to -Z
+
+
+def test_readme_axis_table_matches_the_rig_file():
+    import os
+    import re
+    readme = open(os.path.join(os.path.dirname(DEFAULT_RIG_PATH), "README.md")).read()
+    rows = re.findall(r"^\| (\d+) \| `([a-z0-9_]+)` \| (\w+) \| ([xyz]) \| ([^|]+) \| "
+                      r"\[(-?\d+), (-?\d+)\] \|", readme, flags=re.M)
+    doc = json.load(open(DEFAULT_RIG_PATH))
+    assert len(rows) == 34
+    for (i, aid, joint, axis, name, lo, hi), a in zip(rows, doc["axes"]):
+        assert (aid, joint, axis, name.strip(), int(lo), int(hi)) == (
+            a["id"], a["joint"], a["axis"], a["name"], a["min_deg"], a["max_deg"])
+
+
+def test_generator_reproduces_the_rig_file():
+    import importlib.util
+    import os
+    path = os.path.join(os.path.dirname(DEFAULT_RIG_PATH), "make_humanoid34.py")
+    spec = importlib.util.spec_from_file_location("make_humanoid34", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert mod.dumps(mod.build()) == open(DEFAULT_RIG_PATH).read()
