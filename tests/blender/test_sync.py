@@ -18,7 +18,8 @@ from conftest import text_block
 from sync_support import LayoutRecorder, datablock_counts, write_wav
 
 ANKLES = ("l_talocrural", "r_talocrural")
-NARRATION = 'walk from(-1.5,0,0) to(1.5,0,0) during strip("narration") rightfirst\n'
+NARRATION = 'walk from(-1.2,0,0) to(1.2,0,0) during strip("narration") rightfirst\n'
+TO_X = 1.2      # Blender x of the narration walk's `to` (script (1.2, 0, 0))
 
 
 # ------------------------------------------------------------------------------ helpers
@@ -123,7 +124,7 @@ def test_walk_fills_the_narration_strip_at_24_fps(mods, scene, tmp_path):
     assert walking_motion(pose_at(scene, obj, 49), rest0) > 1e-4
     end = pose_at(scene, obj, 120)
     mid = ankle_mid(end)
-    assert math.hypot(mid[0] - 1.5, mid[1] - 0.0) < 0.01       # script (1.5,0,0) -> Blender
+    assert math.hypot(mid[0] - TO_X, mid[1] - 0.0) < 0.01       # script (1.2,0,0) -> Blender
     assert max_motion(pose_at(scene, obj, 121), end) < 1e-6
     assert max_motion(pose_at(scene, obj, 119), end) > 1e-6    # still arriving before it
 
@@ -151,7 +152,7 @@ def test_walk_fills_the_strip_at_30_and_29_97_fps(mods, scene, tmp_path, fps, ba
     assert walking_motion(pose_at(scene, obj, s_frame + 1), rest0) > 1e-4
     end = pose_at(scene, obj, e_frame)
     mid = ankle_mid(end)
-    assert math.hypot(mid[0] - 1.5, mid[1]) < 0.01
+    assert math.hypot(mid[0] - TO_X, mid[1]) < 0.01
     assert max_motion(pose_at(scene, obj, e_frame + 3), end) < 1e-6
 
 
@@ -202,7 +203,7 @@ def test_moving_the_strip_and_resyncing_shifts_every_footfall_by_half_a_second(
     assert sync.moved_anchors(new_obj, scene) == []
     # the figure now arrives at the strip's new end, frame 132
     end = pose_at(scene, new_obj, 132)
-    assert math.hypot(ankle_mid(end)[0] - 1.5, ankle_mid(end)[1]) < 0.01
+    assert math.hypot(ankle_mid(end)[0] - TO_X, ankle_mid(end)[1]) < 0.01
     assert walking_motion(pose_at(scene, new_obj, 60), pose_at(scene, new_obj, 1)) < 1e-5
     assert walking_motion(pose_at(scene, new_obj, 61), pose_at(scene, new_obj, 1)) > 1e-4
 
@@ -304,7 +305,7 @@ def test_sync_panel_rows_show_anchor_frames_and_moves(mods, scene, tmp_path):
     sync = mods["sync"]
     strip = add_sound(scene, tmp_path, "narration", 3.0, 48)
     scene.timeline_markers.new("door", frame=169)
-    body = NARRATION + 'wait until marker("door")\nwalk to(2.5,0,0) during 1.5\n'
+    body = NARRATION + 'wait until marker("door")\nwalk to(2.2,0,0) during 2.5\n'
     assert generate(scene, body) == {'FINISHED'}
     obj = armature(mods, scene)
     rows = sync.command_rows(obj, scene)
@@ -314,7 +315,7 @@ def test_sync_panel_rows_show_anchor_frames_and_moves(mods, scene, tmp_path):
         ("walk", 3, ())]
     assert (rows[0].start_frame, rows[0].end_frame) == (48.0, 120.0)
     assert (rows[1].start_frame, rows[1].end_frame) == (120.0, 169.0)
-    assert rows[2].start_frame == 169.0 and rows[2].end_frame == pytest.approx(205.0)
+    assert rows[2].start_frame == 169.0 and rows[2].end_frame == pytest.approx(229.0)
     assert all(not r.moved for r in rows)
     scene.timeline_markers["door"].frame = 181
     rows = sync.command_rows(obj, scene)
@@ -468,10 +469,10 @@ def test_failed_resync_after_the_strip_shrank_leaves_the_scene(mods, scene, tmp_
     assert generate(scene, NARRATION) == {'FINISHED'}
     obj = armature(mods, scene)
     uid = obj.session_uid
-    strip.frame_final_duration = 6          # a quarter of a second for 3 m
+    strip.frame_final_duration = 6          # a quarter of a second for 2.4 m
     assert [m.ref.name for m in mods["sync"].moved_anchors(obj, scene)] == ["narration"]
     counts = datablock_counts(bpy)
-    with pytest.raises(RuntimeError, match=r"line 1, col 33: walk of 3.00 m needs between "
+    with pytest.raises(RuntimeError, match=r"line 1, col 33: walk of 2.40 m needs between "
                                            r".* got 0.25 s"):
         bpy.ops.walkscript.resync()
     assert datablock_counts(bpy) == counts

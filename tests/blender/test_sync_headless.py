@@ -19,9 +19,9 @@ from sync_support import write_wav
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BATCH = os.path.join(ROOT, "scripts", "walkscript_batch.py")
 
-SCRIPT = ('walk from(-1.5,0,0) to(1.5,0,0) during strip("narration") rightfirst\n'
+SCRIPT = ('walk from(-1.2,0,0) to(1.2,0,0) during strip("narration") rightfirst\n'
           'wait until marker("door")\n'
-          'walk to(1.5,0,3.6) during 4.75 steps on markers("beat*")\n')
+          'walk to(1.2,0,3.6) during 4.75 steps on markers("beat*")\n')
 BEAT_FRAMES = (193, 205, 217, 229, 241, 253, 265)      # 0.5 s apart at 24 fps
 
 
@@ -87,7 +87,7 @@ def test_batch_resolves_strip_and_markers_of_the_opened_blend(tmp_path):
 
 
 def test_batch_uses_the_blends_frame_start(tmp_path):
-    body = 'walk from(0,0,0) to(3,0,0) during strip("narration")\n'
+    body = 'walk from(0,0,0) to(2.4,0,0) during strip("narration")\n'
     blend, _ = _build_blend(tmp_path, body, frame_start=25)
     plan_path = tmp_path / "plan.json"
     run = _batch("--blend", blend, "--text", "walk", "--plan-json", str(plan_path))
