@@ -14,6 +14,7 @@ ARGS:
     --plan-json FILE              the footprint plan as JSON (same as the core CLI's
                                   ``plan FILE --json --fps F``)
     --preview FILE.png            a contact sheet: frames of the walk rendered with Workbench
+    --preview-frames N            how many frames the sheet shows (6)
     --height M  --fps F  --name NAME  --first-foot left|right
     --wrl/--x3d/--glb/--bvh FILE  exports of the generated character
 
@@ -53,6 +54,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--out-blend", metavar="FILE")
     ap.add_argument("--plan-json", metavar="FILE")
     ap.add_argument("--preview", metavar="PNG")
+    ap.add_argument("--preview-frames", type=int, default=6, metavar="N",
+                    help="frames on the contact sheet, spread over the walk (6)")
     ap.add_argument("--height", type=float, default=1.70, help="figure height in metres (1.70)")
     ap.add_argument("--fps", type=float, default=None,
                     help="frame rate to set on the scene (default: the scene's, 24 for a new one)")
@@ -80,6 +83,8 @@ def run(args) -> int:
     from walkscript_addon.core.plan import plan_to_json
     from walkscript_addon.blender.generate import generate_walk
 
+    if args.preview_frames < 1:
+        raise BatchError(f"--preview-frames must be at least 1, not {args.preview_frames}")
     if args.height <= 0 or not math.isfinite(args.height):
         raise BatchError(f"--height must be a positive number of metres, not {args.height}")
     if args.blend:
@@ -129,8 +134,9 @@ def run(args) -> int:
         bpy.ops.wm.save_as_mainfile(filepath=path, check_existing=False)
         print(f"walkscript: wrote {args.out_blend}")
     if args.preview:
-        from walkscript_addon.blender.preview import render_contact_sheet
-        sheet = render_contact_sheet(bpy.context, result, args.preview)
+        from walkscript_addon.blender.preview import render_contact_sheet, sheet_frames
+        sheet = render_contact_sheet(bpy.context, result, args.preview,
+                                     frames=sheet_frames(result, args.preview_frames))
         print(f"walkscript: wrote {args.preview} ({sheet.size[0]}x{sheet.size[1]}: "
               f"frames {', '.join(map(str, sheet.frames))} in {sheet.rows} rows of "
               f"{sheet.columns}, tiles {sheet.tile_size[0]}x{sheet.tile_size[1]})")

@@ -83,6 +83,7 @@ def test_bad_script_exit_code_2(tmp_path):
     (("--script", SEED, "--height", "-1"), "--height must be a positive"),
     (("--script", SEED, "--fps", "0"), "--fps must be a positive"),
     ((), "one of the arguments --script --text is required"),
+    (("--script", SEED, "--preview", "x.png", "--preview-frames", "0"), "at least 1"),
 ])
 def test_other_errors_exit_code_1(args, needle):
     run = _run(*args)
@@ -111,7 +112,8 @@ def test_preview_contact_sheet(tmp_path):
     import re
     import numpy as np
     png = tmp_path / "sheet.png"
-    run = _run("--script", os.path.join(EXAMPLES, "short.walk"), "--preview", png)
+    run = _run("--script", os.path.join(EXAMPLES, "short.walk"), "--preview", png,
+               "--preview-frames", 4)
     assert run.returncode == 0, run.stderr
     m = re.search(r"\((\d+)x(\d+): frames ([\d, ]+) in (\d+) rows of (\d+), "
                   r"tiles (\d+)x(\d+)\)", run.stdout)
@@ -119,7 +121,7 @@ def test_preview_contact_sheet(tmp_path):
     W, H, frames, rows, cols, tw, th = m.groups()
     W, H, rows, cols, tw, th = map(int, (W, H, rows, cols, tw, th))
     frames = [int(f) for f in frames.split(",")]
-    assert frames[0] == 1 and frames[-1] == 61 and len(frames) == 6 and rows * cols >= 6
+    assert frames == [1, 21, 41, 61] and rows * cols >= 4
     assert _png_size(png) == (W, H) == (cols * tw + (cols + 1) * 4, rows * th + (rows + 1) * 4)
     img = bpy.data.images.load(str(png))
     try:
