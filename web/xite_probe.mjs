@@ -4,7 +4,9 @@
 //
 //   node xite_probe.mjs SPEC.json
 //
-// SPEC: {
+// SPEC is one scene's spec, or {"scenes": [spec, spec, ...]} to probe several files in
+// one browser (each in a fresh page); the output is then {"scenes": [out, out, ...]}.
+// A scene's spec: {
 //   "file": "/abs/walk.wrl",            the scene
 //   "clock": "walker_clock",            DEF name of the TimeSensor to drive
 //   "humanoid": "walker",               DEF name of the (HAnim)Humanoid
@@ -30,9 +32,8 @@ import fs from "node:fs";
 import path from "node:path";
 import { startServer, launchBrowser, confineToLoopback, XITE_DIST } from "./lib/browser.mjs";
 
-const spec = JSON.parse(fs.readFileSync(process.argv[2], "utf8"));
-const fileDir = path.dirname(path.resolve(spec.file));
-const fileName = path.basename(spec.file);
+const SPEC = JSON.parse(fs.readFileSync(process.argv[2], "utf8"));
+const SCENES = SPEC.scenes || [SPEC];
 
 const PAGE = `<!DOCTYPE html>
 <html><head><meta charset="utf-8">
@@ -49,18 +50,35 @@ const PAGE = `<!DOCTYPE html>
 </body></html>`;
 
 async function main() {
-  const { server, base } = await startServer(
-    { "/x_ite/": XITE_DIST, "/files/": fileDir },
-    { "/index.html": PAGE },
-  );
+  const mounts = { "/x_ite/": XITE_DIST };
+  SCENES.forEach((s, i) => { mounts[`/files${i}/`] = path.dirname(path.resolve(s.file)); });
+  const { server, base } = await startServer(mounts, { "/index.html": PAGE });
   const { context, close } = await launchBrowser();
   const blocked = [];
-  const errors = [];
-  const warnings = [];
-  const out = { file: spec.file, errors, warnings, blocked };
   try {
     await confineToLoopback(context, base, blocked);
-    const page = context.pages()[0] || (await context.newPage());
+    const outs = [];
+    for (let i = 0; i < SCENES.length; i++) {
+      const out = await probeScene(context, base, SCENES[i], `/files${i}/`);
+      out.blocked = blocked.splice(0);
+      outs.push(out);
+    }
+    return SPEC.scenes ? { scenes: outs } : outs[0];
+  } finally {
+    await close();
+    server.close();
+  }
+}
+
+async function probeScene(context, base, spec, mount) {
+  const fileName = path.basename(spec.file);
+  const errors = [];
+  const warnings = [];
+  const out = { file: spec.file, errors, warnings, timing: {} };
+  const t0 = Date.now();
+  const mark = (what) => { out.timing[what] = (Date.now() - t0) / 1000; };
+  const page = await context.newPage();
+  try {
     page.on("console", (msg) => {
       const text = msg.text();
       if (msg.type() === "error") errors.push(text);
@@ -89,7 +107,8 @@ async function main() {
         rootNodes: Array.from(scene.rootNodes).map((n) => (n ? n.getNodeTypeName() : null)),
         routes: scene.routes.length,
       };
-    }, base + "/files/" + encodeURIComponent(fileName));
+    }, base + mount + encodeURIComponent(fileName));
+    mark("loaded");
     if (!out.load.ok) return out;
 
     // Humanoid description.
@@ -160,6 +179,7 @@ async function main() {
       return info;
     }, { clockName: spec.clock, T0 });
 
+    mark("clock");
     const shots = new Map((spec.screenshots || []).map((s) => [Number(s.t), s.path]));
     out.samples = [];
     const times = [...spec.times].map(Number).sort((a, b) => a - b);
@@ -247,9 +267,9 @@ async function main() {
       }
       out.samples.push(res);
     }
+    mark("sampled");
   } finally {
-    await close();
-    server.close();
+    await page.close();
   }
   return out;
 }

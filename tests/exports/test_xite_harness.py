@@ -10,7 +10,7 @@ import numpy as np
 from walkscript_addon.core import vrml, x3d
 
 from .helpers import MULTI, OUT, example, synthetic_motion
-from .xite_checks import check_in_xite, probe
+from .xite_checks import check_many, probe
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -44,11 +44,13 @@ def test_harness_reads_a_hand_written_humanoid_as_worked_out_by_hand():
 
 def test_synthetic_motion_wrl_and_x3d_match_forward_kinematics(tmp_path):
     motion, rig = synthetic_motion(text=example(MULTI), fps=24, seed=7)
-    for writer, ext in ((vrml.write_vrml, "wrl"), (x3d.write_x3d, "x3d")):
-        path = writer(motion, rig, tmp_path / f"synthetic.{ext}", name="walker")
-        out, shots, worst = check_in_xite(path, motion, rig, "walker", f"synthetic_{ext}",
-                                          n_samples=10, shot_fractions=(0.5,))
+    cases = [(vrml.write_vrml(motion, rig, tmp_path / "synthetic.wrl", name="walker"),
+              motion, rig, "walker", "synthetic_wrl"),
+             (x3d.write_x3d(motion, rig, tmp_path / "synthetic.x3d", name="hanim"),
+              motion, rig, "hanim", "synthetic_x3d")]
+    results = check_many(cases, n_samples=10, shot_fractions=(0.5,))
+    for (out, shots, worst), case in zip(results, cases):
         # X_ITE and the core agree to the files' number precision, far inside 1 cm
-        assert worst < 2e-4, worst
-        if ext == "x3d":
-            assert all(s["rendered"] for s in out["samples"])
+        assert worst < 2e-4, (case[-1], worst)
+    assert all(s["rendered"] for s in results[1][0]["samples"])      # X3D: the drawn matrices
+    assert not any(s["rendered"] for s in results[0][0]["samples"])  # VRML PROTOs: fields only

@@ -11,7 +11,7 @@ import pytest
 from walkscript_addon.core import vrml, x3d
 
 from .helpers import MULTI, real_motion
-from .xite_checks import check_in_xite
+from .xite_checks import check_many
 
 CASES = {"seed": "seed.walk", "stroll": MULTI}
 
@@ -33,21 +33,23 @@ def moving_figure(paths):
 
 
 @pytest.mark.parametrize("which", sorted(CASES))
-@pytest.mark.parametrize("fmt", ["wrl", "x3d"])
-def test_walk_plays_in_xite_with_the_ankles_where_the_core_puts_them(tmp_path, which, fmt):
+def test_walk_plays_in_xite_with_the_ankles_where_the_core_puts_them(tmp_path, which):
     motion, rig = real_motion(CASES[which], fps=30)
-    writer = vrml.write_vrml if fmt == "wrl" else x3d.write_x3d
-    path = writer(motion, rig, tmp_path / f"{which}.{fmt}", name="walker")
-    out, shots, worst = check_in_xite(path, motion, rig, "walker", f"{which}_{fmt}", n_samples=12)
-    assert worst < 1e-3, worst            # in practice the files' number precision
-    assert len(shots) == 3
-    fig = moving_figure(shots)
-    for count, cx, cy, height in fig:
-        assert count > 400, fig           # the figure is on screen in every shot ...
-        assert height > 40, fig           # ... and not a speck
-    xs = [f[1] for f in fig]
-    if which == "seed":                   # left to right across the framing view
-        assert xs[0] + 30 < xs[1] < xs[2] - 30, xs
-    else:
-        assert min(np.hypot(fig[i][1] - fig[i + 1][1], fig[i][2] - fig[i + 1][2])
-                   for i in range(2)) > 15, fig
+    cases = [(vrml.write_vrml(motion, rig, tmp_path / f"{which}.wrl", name="walker"),
+              motion, rig, "walker", f"{which}_wrl"),
+             (x3d.write_x3d(motion, rig, tmp_path / f"{which}.x3d", name="walker"),
+              motion, rig, "walker", f"{which}_x3d")]
+    for (out, shots, worst), case in zip(check_many(cases, n_samples=12), cases):
+        label = case[-1]
+        assert worst < 1e-3, (label, worst)   # in practice the files' number precision
+        assert len(shots) == 3
+        fig = moving_figure(shots)
+        for count, cx, cy, height in fig:
+            assert count > 400, (label, fig)  # the figure is on screen in every shot ...
+            assert height > 40, (label, fig)  # ... and not a speck
+        xs = [f[1] for f in fig]
+        if which == "seed":                   # left to right across the framing view
+            assert xs[0] + 30 < xs[1] < xs[2] - 30, (label, xs)
+        else:
+            assert min(np.hypot(fig[i][1] - fig[i + 1][1], fig[i][2] - fig[i + 1][2])
+                       for i in range(2)) > 15, (label, fig)

@@ -19,14 +19,10 @@ def probe(path, name, times, nodes, shots=()):
     return run_node("xite_probe.mjs", spec=spec)
 
 
-def check_in_xite(path, motion, rig, name="walker", label="walk", n_samples=8, shot_fractions=(0.2, 0.5, 0.8),
-                  tolerance=0.01):
-    """Load ``path`` in X_ITE, drive its TimeSensor to frames spread over the walk and
-    compare each ankle's world position with the core's FK. Returns (probe output,
-    screenshot paths, worst ankle error in metres)."""
+def _plan(path, motion, name, label, n_samples, shot_fractions):
+    """The probe spec for one file: frames spread over the walk, three screenshots."""
     frames = ms_exact_frames(motion, n_samples)
     t = np.asarray(motion.times) - motion.times[0]
-    times = [round(float(t[i]), 3) for i in frames]
     os.makedirs(OUT, exist_ok=True)
     shot_frames = [frames[int(round(f * (len(frames) - 1)))] for f in shot_fractions]
     shots = []
@@ -35,8 +31,15 @@ def check_in_xite(path, motion, rig, name="walker", label="walk", n_samples=8, s
         if os.path.exists(p):
             os.unlink(p)
         shots.append((round(float(t[i]), 3), p))
-    out = probe(path, name, times, ANKLES + ("humanoid_root",), shots)
+    spec = {"file": os.path.abspath(path), "clock": f"{name}_clock", "humanoid": f"{name}_Humanoid",
+            "nodes": [f"{name}_{n}" for n in ANKLES + ("humanoid_root",)],
+            "times": [round(float(t[i]), 3) for i in frames],
+            "screenshots": [{"t": ts, "path": p} for ts, p in shots]}
+    return spec, frames, [p for _, p in shots]
 
+
+def _verify(out, motion, rig, name, label, frames, tolerance):
+    t = np.asarray(motion.times) - motion.times[0]
     errors, warnings = real_console_errors(out)
     assert out["load"]["ok"], out["load"]
     assert errors == [], errors
@@ -56,7 +59,6 @@ def check_in_xite(path, motion, rig, name="walker", label="walk", n_samples=8, s
 
     pos, _ = fk(motion, rig)
     worst = 0.0
-    fig = build_hanim(motion, rig, name)
     assert len(out["samples"]) == len(frames)
     for i, s in zip(frames, out["samples"]):
         assert "error" not in s, s
@@ -72,22 +74,26 @@ def check_in_xite(path, motion, rig, name="walker", label="walk", n_samples=8, s
             if s["rendered"]:                       # X3D: what the renderer drew
                 r = np.array(s["rendered"][f"{name}_{joint}"])
                 assert float(np.linalg.norm(r - want)) < tolerance, (label, joint, "rendered", r, want)
-    del fig
-    paths = [p for _, p in shots]
-    for p in paths:
-        assert os.path.getsize(p) > 5000, p
-    return out, paths, worst
+    return worst
 
 
-def figure_pixels(png_path):
-    """Count of pixels in the figure's left/right limb colours (blue-ish / red-ish, clearly
-    saturated) and their centroid: the figure is visible and where it is."""
-    from PIL import Image
-    im = np.asarray(Image.open(png_path).convert("RGB")).astype(int)
-    r, g, b = im[..., 0], im[..., 1], im[..., 2]
-    blue = (b > r + 60) & (b > g + 30)
-    red = (r > b + 60) & (r > g + 50)
-    mask = blue | red
-    ys, xs = np.nonzero(mask)
-    centroid = (float(xs.mean()), float(ys.mean())) if len(xs) else (np.nan, np.nan)
-    return int(blue.sum()), int(red.sum()), centroid
+def check_many(cases, n_samples=8, shot_fractions=(0.2, 0.5, 0.8), tolerance=0.01):
+    """Probe several files in one browser. ``cases``: (path, motion, rig, name, label).
+    Loads each in X_ITE, drives its TimeSensor to frames spread over the walk and compares
+    each ankle's (and the root's) world position with the core's FK. Returns per case
+    (probe output, screenshot paths, worst error in metres)."""
+    plans = [_plan(path, motion, name, label, n_samples, shot_fractions)
+             for path, motion, rig, name, label in cases]
+    outs = run_node("xite_probe.mjs", spec={"scenes": [p[0] for p in plans]})["scenes"]
+    results = []
+    for (path, motion, rig, name, label), (spec, frames, shots), out in zip(cases, plans, outs):
+        worst = _verify(out, motion, rig, name, label, frames, tolerance)
+        for p in shots:
+            assert os.path.getsize(p) > 5000, p
+        results.append((out, shots, worst))
+    return results
+
+
+def check_in_xite(path, motion, rig, name="walker", label="walk", n_samples=8,
+                  shot_fractions=(0.2, 0.5, 0.8), tolerance=0.01):
+    return check_many([(path, motion, rig, name, label)], n_samples, shot_fractions, tolerance)[0]
