@@ -5,7 +5,6 @@ import os
 
 import numpy as np
 
-from walkscript_addon.core.hanim import build_hanim
 
 from .helpers import OUT, fk, ms_exact_frames, real_console_errors, run_node
 
