@@ -152,3 +152,17 @@ def test_no_blend_means_an_empty_scene(tmp_path):
     assert run.returncode == 0, run.stderr
     objects, _, _ = _objects_in(out)
     assert all(o == "walker" or o.startswith("walker.") for o in objects), objects
+
+
+def test_export_flags_write_each_format(tmp_path):
+    """The batch hands its character to the exporters (their contents are checked by the
+    export tests); here: each flag writes its file."""
+    paths = {fmt: tmp_path / f"walk.{fmt}" for fmt in ("wrl", "x3d", "glb", "bvh")}
+    args = [a for fmt, p in paths.items() for a in (f"--{fmt}", p)]
+    run = _run("--script", os.path.join(EXAMPLES, "short.walk"), *args)
+    assert run.returncode == 0, run.stderr
+    heads = {fmt: p.read_bytes()[:16] for fmt, p in paths.items()}
+    assert heads["wrl"].startswith(b"#VRML V2.0 utf8")
+    assert heads["x3d"].startswith(b"<?xml")
+    assert heads["glb"].startswith(b"glTF")
+    assert heads["bvh"].startswith(b"HIERARCHY")
