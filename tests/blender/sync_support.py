@@ -72,3 +72,13 @@ class LayoutRecorder:
 
     def labels(self):
         return [e[1] for e in self.log if e[0] == "label"]
+
+
+def add_color_strip(strips, name: str, channel: int, frame_start: int, length: int):
+    """A colour strip of ``length`` frames: 5.0's new_effect takes ``length``, 4.5's
+    ``frame_end`` (exclusive)."""
+    try:
+        return strips.new_effect(name, 'COLOR', channel, frame_start, length=length)
+    except TypeError:
+        return strips.new_effect(name, 'COLOR', channel, frame_start,
+                                 frame_end=frame_start + length)

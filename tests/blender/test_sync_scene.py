@@ -15,7 +15,7 @@ from walkscript_addon.blender import sync
 from walkscript_addon.core.errors import ScriptError
 from walkscript_addon.core.script import parse
 
-from sync_support import write_wav
+from sync_support import add_color_strip, write_wav
 
 
 @pytest.fixture
@@ -59,9 +59,9 @@ def test_strip_span_is_the_visible_part_after_trimming(scene, tmp_path):
 
 def test_non_sound_strips_and_strips_inside_metas_count(scene):
     ed = scene.sequence_editor_create()
-    col = ed.strips.new_effect("title card", 'COLOR', 2, 13, length=36)
+    col = add_color_strip(ed.strips, "title card", 2, 13, 36)
     meta = ed.strips.new_meta("group", 3, 1)
-    inner = meta.strips.new_effect("inner", 'COLOR', 1, 25, length=24)
+    inner = add_color_strip(meta.strips, "inner", 1, 25, 24)
     st = sync.scene_strips(scene)
     assert st["title card"] == (0.5, 2.0)
     assert st["inner"] == ((inner.frame_final_start - 1) / 24, (inner.frame_final_end - 1) / 24)
@@ -194,7 +194,7 @@ def test_moved_anchors_sees_moved_renamed_and_new_beats(scene, tmp_path):
 def test_fingerprint_changes_with_every_timing_input(scene):
     scene.timeline_markers.new("cue", frame=10)
     ed = scene.sequence_editor_create()
-    col = ed.strips.new_effect("c", 'COLOR', 1, 5, length=10)
+    col = add_color_strip(ed.strips, "c", 1, 5, 10)
     fp = sync.scene_fingerprint(scene)
     assert sync.scene_fingerprint(scene) == fp
     changes = [
@@ -215,7 +215,7 @@ def test_fingerprint_changes_with_every_timing_input(scene):
 
 def test_an_edge_anchor_moves_only_with_its_own_edge(scene):
     ed = scene.sequence_editor_create()
-    music = ed.strips.new_effect("music", 'COLOR', 1, 25, length=48)      # 1.0 s .. 3.0 s
+    music = add_color_strip(ed.strips, "music", 1, 25, 48)      # 1.0 s .. 3.0 s
     text = ('walk from(0,0,0) to(2,0,0) at strip("music") during 2\n'
             'walk to(4,0,0) at strip("music").end + 1 during 2\n')
     obj = _fake_character(scene, text, {}, sync.scene_strips(scene))
