@@ -71,7 +71,7 @@ def installed(extension_zip):
     assert result == {'FINISHED'}, result
     assert enabled(), f"{EXT_MODULE} is not enabled after installing {extension_zip}"
     yield {"module": EXT_MODULE, "repo_dir": repo_dir, "zip": extension_zip}
-    if enabled():
+    if addon_utils.check(EXT_MODULE)[1]:
         addon_utils.disable(EXT_MODULE, default_set=True)
     repo = _repo()
     if repo is not None:
