@@ -7,6 +7,7 @@ Real sound strips: each test writes a WAV with the ``wave`` module and adds it w
 from __future__ import annotations
 
 import importlib
+import json
 import math
 from types import SimpleNamespace
 
@@ -531,3 +532,23 @@ def test_live_sync_with_the_ui_defers_the_regeneration_to_a_timer(mods, scene, t
         sync.DEFER = None
         if bpy.app.timers.is_registered(sync.run_pending):
             bpy.app.timers.unregister(sync.run_pending)
+
+
+def test_resync_of_a_character_whose_stored_script_no_longer_parses(mods, scene, tmp_path):
+    strip = add_sound(scene, tmp_path, "narration", 3.0, 48)
+    assert generate(scene, NARRATION) == {'FINISHED'}
+    obj = armature(mods, scene)
+    inputs = json.loads(obj["walkscript_inputs"])
+    inputs["text"] = 'walk from(0,0,0) to(2,0,0) during strip("narration"\n'   # no ')'
+    obj["walkscript_inputs"] = json.dumps(inputs)
+    strip.frame_start += 12
+    counts = datablock_counts(bpy)
+    with pytest.raises(RuntimeError, match=r"walker: line 1, col \d+: expected"):
+        bpy.ops.walkscript.resync()
+    assert datablock_counts(bpy) == counts
+    layout = LayoutRecorder()
+    bpy.types.WALKSCRIPT_PT_sync.draw(SimpleNamespace(layout=layout), bpy.context)
+    assert [e for e in layout.log if e[0] == "label" and e[2] == 'ERROR']
+    # Live Sync records the problem instead of raising from the handler
+    scene.walkscript_live_sync = True
+    assert "line 1" in mods["sync"].last_errors["walker"]

@@ -63,18 +63,24 @@ class WALKSCRIPT_OT_resync(bpy.types.Operator):
             targets = [obj]
         else:
             targets = sync.generated_characters(scene)
-        if not self.force:
-            targets = [o for o in targets if sync.moved_anchors(o, scene)]
-        if not targets:
-            self.report({'INFO'}, "nothing to re-sync: no anchor moved")
-            return {'CANCELLED'}
-        # resolve every target against the new times before touching anything, so that one
-        # bad anchor leaves the whole scene as it was
+        obj = None
         try:
+            if not self.force:
+                moved = []
+                for obj in targets:
+                    if sync.moved_anchors(obj, scene):
+                        moved.append(obj)
+                targets = moved
+            if not targets:
+                self.report({'INFO'}, "nothing to re-sync: no anchor moved")
+                return {'CANCELLED'}
+            # resolve every target against the new times before touching anything, so that
+            # one bad anchor leaves the whole scene as it was
             for obj in targets:
                 sync.check_resolves(obj, scene)
-        except ScriptError as err:
-            self.report({'ERROR'}, f"{obj.name}: {err}")
+        except (ScriptError, ValueError, KeyError) as err:
+            where = f"{obj.name}: " if obj is not None else ""
+            self.report({'ERROR'}, f"{where}{err}")
             return {'CANCELLED'}
         done = []
         for obj in targets:
