@@ -452,6 +452,21 @@ def test_beats_too_fast_name_the_beat(ws, scene):
                      "line 1, col 37", "beat 2 at 0.625 s comes too soon")
 
 
+def test_beats_too_slow_name_the_beat(ws, scene):
+    for i, f in enumerate((13, 25, 121, 133)):          # 0.5, 1.0, 5.0, 5.5 s
+        scene.timeline_markers.new(f"beat{i + 1}", frame=f)
+    _fails_unchanged(scene, 'walk from(0,0,0) to(2,0,0) during 6.5 steps on markers("beat*")\n',
+                     "line 1, col 39", "beat 3 at 5 s comes too late",
+                     "slower than walking allows")
+
+
+def test_last_beat_too_close_to_the_end(ws, scene):
+    for i, f in enumerate((25, 37, 49)):                # 1.0, 1.5, 2.0 s
+        scene.timeline_markers.new(f"beat{i + 1}", frame=f)
+    _fails_unchanged(scene, 'walk from(0,0,0) to(2,0,0) during 2.1 steps on markers("beat*")\n',
+                     "line 1, col 39", "the last beat at 2 s leaves 0.100 s")
+
+
 def test_beats_matching_no_marker(ws, scene):
     scene.timeline_markers.new("cue", frame=13)
     _fails_unchanged(scene, 'walk from(0,0,0) to(4,0,0) during 3 steps on markers("beat*")\n',
