@@ -56,8 +56,10 @@ def cross(a, b):
 IDENT = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
 DOWN_FLEX = [[-1, 0, 0], [0, -1, 0], [0, 0, 1]]   # y down; +x rotation swings the limb forward
 KNEE = [[1, 0, 0], [0, -1, 0], [0, 0, -1]]       # y down; +x rotation swings the shank back
-ANKLE_Y_AX = unit([0.0, -ANKLE_Y, BALL_FWD])      # ankle -> ball
-ANKLE = [[1, 0, 0], ANKLE_Y_AX, [round(c, 7) for c in cross([1, 0, 0], ANKLE_Y_AX)]]
+# the ankle's y runs along the foot (heel -> toe, level at rest) rather than at its child
+# (the ball, forward and down): "roll foot" then turns about the foot's long axis, and
+# the foot's box is level
+ANKLE = [[1, 0, 0], [0, 0, 1], [0, -1, 0]]
 TOE = [[-1, 0, 0], [0, 0, 1], [0, 1, 0]]          # y forward; +x rotation bends the toes up
 
 
@@ -76,8 +78,7 @@ def joints():
             dict(name=f"{side}_knee", parent=f"{side}_hip", position=r([x, KNEE_Y, 0]),
                  frame=KNEE, euler="XYZ", length=round((KNEE_Y - ANKLE_Y) * H, 5)),
             dict(name=f"{side}_talocrural", parent=f"{side}_knee", position=r([x, ANKLE_Y, 0]),
-                 frame=ANKLE, euler="YXZ",
-                 length=round((ANKLE_Y ** 2 + BALL_FWD ** 2) ** 0.5 * H, 5)),
+                 frame=ANKLE, euler="YXZ", length=round(BALL_FWD * H, 5)),
             dict(name=f"{side}_metatarsophalangeal", parent=f"{side}_talocrural",
                  position=r([x, 0.0, BALL_FWD]), frame=TOE, euler="XYZ",
                  length=round((TOE_FWD - BALL_FWD) * H, 5)),
@@ -157,9 +158,14 @@ def segments(js):
     pos = {j["name"]: [c / H for c in j["position"]] for j in js}
     seg = []
 
+    frames = {j["name"]: j["frame"] for j in js}
+
     def box(name, joint, lo, hi):
+        """A box given by its rest world corners lo, hi; stored as centre + size along the
+        joint's local x, y, z (every frame here is a signed permutation of the world axes)."""
         c = [(a + b) / 2 for a, b in zip(lo, hi)]
-        sz = [abs(b - a) for a, b in zip(lo, hi)]
+        world = [abs(b - a) for a, b in zip(lo, hi)]
+        sz = [sum(abs(ax[i]) * world[i] for i in range(3)) for ax in frames[joint]]
         seg.append(dict(name=name, joint=joint, shape="box", center=r(c), size=r(sz)))
 
     w = HIP_WIDTH / 2

@@ -60,8 +60,8 @@ def test_local_y_points_to_the_child(rig):
         if len(children) != 1:
             continue
         d = rig.rest_positions[j] - rig.rest_positions[p]
-        if np.linalg.norm(d) < 1e-9:
-            continue
+        if np.linalg.norm(d) < 1e-9 or rig.joint_names[p].endswith("_talocrural"):
+            continue            # the ankle's y runs level along the foot (rigs/README.md)
         y = rig.frames[p][:, 1]
         assert np.allclose(d / np.linalg.norm(d), y, atol=1e-5), rig.joint_names[p]
         assert rig.bone_lengths[p] == pytest.approx(np.linalg.norm(d), abs=1e-4)
@@ -83,6 +83,26 @@ def test_proportions_follow_gait_md(rig):
     for side in ("left", "right"):
         for off in rig.sole_points[side].values():
             assert off[1] == pytest.approx(-0.039 * H, abs=1e-4)   # on the ground at rest
+
+
+def test_ankle_frame_runs_along_the_foot():
+    for s in "lr":
+        F = rig_frames = load_rig(1.7).frames[load_rig(1.7).joint_index(f"{s}_talocrural")]
+        assert np.allclose(F[:, 1], [0, 0, 1]) and np.allclose(F[:, 0], [1, 0, 0])
+
+
+def test_segment_boxes_in_joint_axes_sit_on_or_above_the_ground(rig):
+    for seg in rig.segments:
+        j = rig.joint_index(seg["joint"])
+        F = rig.frames[j]
+        half = np.array(seg["size"]) / 2
+        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
+        world = np.array(seg["center"]) + corners @ F.T
+        assert world[:, 1].min() >= -1e-6, seg["name"]
+    feet = {s["name"]: s for s in rig.segments}
+    toe = feet["l_forefoot"]
+    # the toes are long (along local y = forward) and thin (local z = up)
+    assert toe["size"][1] > 3 * toe["size"][2]
 
 
 def test_scaling_with_height():

@@ -6,8 +6,9 @@ Conventions (shared by FK, the Blender armature and the exporters):
   positions in that pose, scaled from the file's reference_height to ``height``.
 - Each joint j has a rest frame F_j (3x3, columns = the joint's local x, y, z axes in
   body/world coords), chosen like a Blender bone: local +y points from the joint toward
-  its child. Its rotation axes are local axes of that frame. (In the JSON, ``frame``
-  lists the three axes as rows, so F_j = array(frame).T.)
+  its child (the ankle's runs level along the foot instead, see rigs/README.md). Its
+  rotation axes are local axes of that frame. (In the JSON, ``frame`` lists the three
+  axes as rows, so F_j = array(frame).T.) Segment boxes are sized along these axes.
 - A joint's local rotation E_j is the Euler rotation of its angles in its ``euler``
   order, Blender's convention: order 'XYZ' means E = Rz @ Ry @ Rx (x applied first).
   Axes the joint does not have contribute 0. R_a(t) is the right-handed rotation by t
