@@ -284,6 +284,41 @@ def test_live_sync_with_a_deleted_strip_keeps_the_walk_and_reports(mods, scene, 
     assert armature(mods, scene).session_uid == uid
 
 
+def test_marker_and_strip_edge_anchors_follow_under_live_sync(mods, scene, tmp_path):
+    sync = mods["sync"]
+    music = add_sound(scene, tmp_path, "music", 4.5, 193)          # 8.0 s .. 12.5 s
+    scene.timeline_markers.new("cue", frame=49)                     # 2.0 s
+    scene.timeline_markers.new("door", frame=145)                   # 6.0 s
+    body = ('walk from(-1.2,0,0) to(1.2,0,0) at marker("cue") + 0.5 until marker("door")\n'
+            'walk to(1.2,0,2.4) at strip("music") until strip("music").end\n')
+    assert generate(scene, body) == {'FINISHED'}
+    obj = armature(mods, scene)
+    spans = [(c.start, c.end) for c in plan_of(mods, obj).timeline.commands]
+    assert spans == [(2.5, 6.0), (8.0, 12.5)]
+    assert [r.anchors for r in sync.command_rows(obj, scene)] == [
+        ('at marker("cue") + 0.5', 'until marker("door")'),
+        ('at strip("music")', 'until strip("music")')]
+    scene.walkscript_live_sync = True
+    n = sync.stats["regenerations"]
+    scene.timeline_markers["cue"].frame = 37                        # 1.5 s
+    bpy.context.view_layer.update()
+    assert sync.stats["regenerations"] == n + 1
+    spans = [(c.start, c.end) for c in plan_of(mods, armature(mods, scene)).timeline.commands]
+    assert spans == [(2.0, 6.0), (8.0, 12.5)]
+    music.frame_start += 24                                         # one second later
+    bpy.context.view_layer.update()
+    assert sync.stats["regenerations"] == n + 2
+    obj = armature(mods, scene)
+    plan = plan_of(mods, obj)
+    assert [(c.start, c.end) for c in plan.timeline.commands] == [(2.0, 6.0), (9.0, 13.5)]
+    second = [f.t_land for f in plan.footprints if f.command == 1]
+    assert min(second) > 9.0 and max(second) <= 13.5
+    # the figure is at rest on the second walk's `to` at the music's new end, frame 325
+    end = pose_at(scene, obj, 325)
+    assert math.hypot(ankle_mid(end)[0] - 1.2, ankle_mid(end)[1] + 2.4) < 0.01
+    assert max_motion(pose_at(scene, obj, 327), end) < 1e-6
+
+
 def test_handlers_are_removed_on_unregister(mods, ws):
     import addon_utils
     from conftest import EXT_MODULE
