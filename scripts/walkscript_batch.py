@@ -67,12 +67,22 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def set_scene_fps(scene, fps: float):
-    """Set render.fps / fps_base so that their ratio is ``fps`` (29.97 -> 30 / 1.001...)."""
+    """Set render.fps / fps_base for ``fps``: whole rates as they are, the NTSC rates
+    (23.976, 29.97, 59.94, ...) as N / 1.001 the way Blender's presets do, anything
+    else as ceil(fps) / base. Returns the rate Blender then runs at (fps_base is a
+    32-bit float, so that is what the walk and the plan use)."""
     if not (math.isfinite(fps) and fps > 0):
         raise BatchError(f"--fps must be a positive number, not {fps}")
-    whole = int(math.ceil(fps - 1e-9))
-    scene.render.fps = whole
-    scene.render.fps_base = whole / fps
+    whole = round(fps)
+    ntsc = round(fps * 1.001)
+    if abs(fps - whole) < 1e-9:
+        scene.render.fps, scene.render.fps_base = int(whole), 1.0
+    elif abs(ntsc / 1.001 - fps) < 5e-3:
+        scene.render.fps, scene.render.fps_base = int(ntsc), 1.001
+    else:
+        up = int(math.ceil(fps))
+        scene.render.fps, scene.render.fps_base = up, up / fps
+    return scene.render.fps / scene.render.fps_base
 
 
 def run(args) -> int:

@@ -166,3 +166,31 @@ def test_export_flags_write_each_format(tmp_path):
     assert heads["x3d"].startswith(b"<?xml")
     assert heads["glb"].startswith(b"glTF")
     assert heads["bvh"].startswith(b"HIERARCHY")
+
+
+def test_blender_style_arguments_after_the_double_dash(tmp_path, ws):
+    """Under ``blender -b --python scripts/walkscript_batch.py -- ARGS`` Blender's own
+    options come first; the script reads only what follows ``--``. Run in this process
+    (the bpy module plays Blender) with such an argv."""
+    import walkscript_batch
+    plan = tmp_path / "plan.json"
+    argv = ["blender", "-b", "--python", BATCH, "--", "--script", SEED,
+            "--plan-json", str(plan), "--fps", "30"]
+    assert walkscript_batch.script_args(argv) == argv[5:]
+    assert walkscript_batch.main(argv) == 0
+    assert json.loads(plan.read_text()) == _core_plan(SEED, 30)
+    assert "walker" in bpy.data.objects and bpy.context.scene.render.fps == 30
+    bad = tmp_path / "bad.walk"
+    bad.write_text("walk to(1,0,0) during\n")
+    assert walkscript_batch.main(["blender", "-b", "--python", BATCH, "--",
+                                  "--script", str(bad)]) == 2
+
+
+def test_fractional_fps_uses_blenders_ntsc_rate(tmp_path):
+    plan = tmp_path / "plan.json"
+    run = _run("--script", SEED, "--plan-json", plan, "--fps", "29.97")
+    assert run.returncode == 0, run.stderr
+    got = json.loads(plan.read_text())
+    # fps 30, fps_base 1.001 (Blender keeps fps_base as a 32-bit float)
+    assert abs(got["fps"] - 30 / 1.001) < 1e-5
+    assert got == _core_plan(SEED, repr(got["fps"]))
