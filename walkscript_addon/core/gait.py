@@ -55,7 +55,6 @@ from .rig import Rig, axis_rotation, heading_of
 HEEL_STRIKE_PITCH = np.radians(28.0)   # foot-ground angle at heel strike, comfortable walk
 TOE_OFF_PITCH = np.radians(65.0)       # foot-ground angle at toe-off
 TOE_OFF_TOE_PITCH = np.radians(25.0)   # toe segment's angle to the ground at toe-off
-SWING_EARLY = 0.0                      # warp of the swing's ground path toward early travel
 TOE_RELAX = 0.45                       # fraction of the swing over which the toes straighten
 TOE_ROLL_START = 0.7                   # fraction of the toe rocker after which the toes roll
 HEEL_SLAP_EASE = 0.5                   # 0: foot slaps from the strike on; 1: starts at rest
@@ -306,15 +305,8 @@ class _Swings:
         D = self.D[s]
         yaw = self.y0[s] + (self.y1[s] - self.y0[s]) * smoothstep5(u)
         pitch = quintic_hermite(u, self.p0[s], self.r0[s] * D, self.p1[s], self.r1[s] * D)
-        # the foot travels forward early in the swing (the knee folds and opens early,
-        # as in real swing): the ground path runs on a warped parameter
-        # w = u + k u (1 - u), its end velocities rescaled so the real ones still match
-        k = SWING_EARLY
-        w = u + k * u * (1 - u)
-        ankle = quintic_hermite(w, self.A0[s], self.V0[s] * (D / (1 + k))[..., None], self.A1[s],
-                                self.V1[s] * (D / (1 - k))[..., None])
-        ankle[..., 1] = quintic_hermite(u, self.A0[s][..., 1], self.V0[s][..., 1] * D,
-                                        self.A1[s][..., 1], self.V1[s][..., 1] * D)
+        ankle = quintic_hermite(u, self.A0[s], self.V0[s] * D[..., None], self.A1[s],
+                                self.V1[s] * D[..., None])
         w_lift = (u * u * (1 - u) ** 6) / (0.0625 * 0.75 ** 6)     # peak 1 at u = 1/4
         w_mid = _mid_bump(u)
         ankle[..., 1] += self.lift[s] * w_lift + self.clear[s] * w_mid

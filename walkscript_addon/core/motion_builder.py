@@ -13,18 +13,19 @@ Pipeline (all vectorised over frames):
    - Boulic et al. (1990) at the true relative speed RV (gait.relative_speed):
      vertical bob of amplitude 0.015 RV Ht twice per cycle (lowest in double support),
      pelvic rotation 4 RV deg once per cycle (the swing side's hip forward), list
-     (the swing side drops) and a small forward tilt twice per cycle, around a height
-     that sinks by ``WALK_SINK`` RV Ht when walking;
+     (the swing side drops) and a small forward tilt twice per cycle, around the
+     standing height (``STAND_SINK`` below the rest pose, knees just unlocked);
    - reach: wherever a leg could not reach its planted (or rolling) foot with the knee
-     bent at least ``MIN_KNEE``, the needed drop is computed per frame, spread by a
-     running maximum and smoothed (so the pelvis comes down ahead of time, never pops),
-     and subtracted. A foot the hip cannot reach even horizontally is an error naming
-     the footprint. A swinging foot's path is the model's own choice, so where it would
-     overreach it is first pulled in toward the hip (a soft saturation of the hip-ankle
-     distance at the reach, faded out near lift-off and landing); the pulled point is the
-     swing target. Where a faded swing target is still out of reach just before landing,
-     the leg is straight (knee 0, never hyper-extended) and the foot trails its path by
-     millimetres until the heel strikes, which the pelvis drop always makes reachable.
+     bent at least ``MIN_KNEE``, the needed drop is found on a fixed internal grid
+     (``PELVIS_GRID_DT``, so the pelvis is the same at any frame rate), spread by a
+     running maximum, rate-limited (the pelvis starts coming down in time, at most
+     ``DROP_RATE``, and rises again at most twice that), Gaussian-smoothed and
+     subtracted: smooth, never a pop. A planted foot the hip cannot reach even
+     horizontally is a ScriptError naming the footprint. A swinging foot's path is the
+     model's own choice, so where it would overreach it is pulled in toward the hip
+     instead (a soft saturation of the hip-ankle distance at the reach, tightening near
+     lift-off and landing to just beyond the planted reach, which the drop guarantees
+     there, so the swing meets the rockers' poses exactly and stays reachable).
 5. Legs: ``ik.leg_ik`` (exact ankle position and foot orientation; knee along the foot).
 6. Upper body, coupled to the legs' phases:
    - arms swing opposite to the same-side leg, amplitude 9.88 RV deg (Boulic), a little
@@ -46,8 +47,6 @@ within the planner's feasible range (tests check it at 24, 30 and 60 fps).
 """
 from __future__ import annotations
 
-from typing import Optional
-
 import numpy as np
 
 from . import gait
@@ -56,7 +55,7 @@ from .errors import ScriptError
 from .ik import hip_positions, joint_euler_for_world, leg_ik, max_reach, required_pelvis_drop
 from .motion import Motion
 from .plan import FootprintPlan
-from .rig import Rig, axis_rotation, forward_kinematics, load_rig, matrix_to_quat
+from .rig import Rig, axis_rotation, load_rig, matrix_to_quat
 
 MAX_AXIS_SPEED = 15.0            # rad/s, bound on every axis (stated, tested)
 HEADING_SMOOTH = 0.20            # s
@@ -76,7 +75,6 @@ DROP_RISE = 2.0                  # x DROP_RATE: it may rise faster once the need
 DROP_SPREAD = 0.03               # s, running-max radius of the reach drop
 DROP_SMOOTH = 0.02               # s, Gaussian sigma of the reach drop
 STAND_SINK = 0.004               # x H/1.70 m below the rest pelvis height when standing
-WALK_SINK = 0.0                # x RV x Ht: mean pelvis sinks when walking
 BOB = 0.015                      # x RV x Ht (Boulic vertical translation)
 BOB_LOW_PHASE = 0.08             # cycle phase after heel strike of the lowest point
 PELVIS_ROTATION = 4.0            # deg x RV
@@ -159,8 +157,7 @@ def _pelvis_before_drop(rig: Rig, plan: FootprintPlan, sig: dict):
     bob = -BOB * rv * Ht * np.cos(2 * two_pi * (ph_l - BOB_LOW_PHASE))
     root = np.empty((len(rv), 3))
     root[:, 0], root[:, 2] = com[:, 0], com[:, 2]
-    root[:, 1] = (rig.rest_positions[0, 1] - STAND_SINK * rig.height / 1.70
-                  - WALK_SINK * rv * Ht + bob)
+    root[:, 1] = rig.rest_positions[0, 1] - STAND_SINK * rig.height / 1.70 + bob
     return root, root_R
 
 
