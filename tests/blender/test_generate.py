@@ -235,3 +235,19 @@ def test_undo_restores_the_previous_state(ws, scene):
     assert n2 != n1
     bpy.ops.ed.undo()
     assert len(bpy.data.collections["walker.footprints"].objects) == n1
+
+
+def test_a_failure_while_building_leaves_no_half_character(ws, scene, monkeypatch):
+    user = _user_things()
+    before = ws.blender.character.counts()
+    generate(ws, SEED)
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("simulated failure while placing footprints")
+    monkeypatch.setattr(ws.blender.footprints, "build", broken)
+    with pytest.raises(RuntimeError, match="simulated failure"):
+        generate(ws, SEED)
+    for kind in ("objects", "meshes", "materials", "armatures", "actions", "collections"):
+        assert ws.blender.character.owned("walker", kind) == [], kind
+    assert ws.blender.character.counts() == before
+    assert bpy.data.objects["user_obj"] == user

@@ -119,23 +119,29 @@ def generate_walk(scene_or_context, text: str, *, name: str = "walker", height: 
         bpy.ops.object.mode_set(mode='OBJECT')
     character.remove(name)
 
-    coll = character.tag(bpy.data.collections.new(name), name, "collection")
-    scene.collection.children.link(coll)
-    fp_coll = character.tag(bpy.data.collections.new(f"{name}.footprints"), name, "footprints")
-    coll.children.link(fp_coll)
+    try:
+        coll = character.tag(bpy.data.collections.new(name), name, "collection")
+        scene.collection.children.link(coll)
+        fp_coll = character.tag(bpy.data.collections.new(f"{name}.footprints"), name, "footprints")
+        coll.children.link(fp_coll)
 
-    arm_obj = armature.build(context, name, rig, coll)
-    armature.check_rest(arm_obj, rig)
-    armature.build_segments(name, rig, arm_obj, coll)
+        arm_obj = armature.build(context, name, rig, coll)
+        armature.check_rest(arm_obj, rig)
+        armature.build_segments(name, rig, arm_obj, coll)
 
-    action, bag = keyframes.new_action(arm_obj, f"{name}.walk")
-    character.tag(action, name, "action")
-    keyframes.write_channels(bag, frames, channels)
+        action, bag = keyframes.new_action(arm_obj, f"{name}.walk")
+        character.tag(action, name, "action")
+        keyframes.write_channels(bag, frames, channels)
 
-    fps_objs = footprints.build(name, gen.plan, rig, scene, fp_coll, arm_obj)
+        fps_objs = footprints.build(name, gen.plan, rig, scene, fp_coll, arm_obj)
 
-    arm_obj[character.INPUTS_KEY] = json.dumps(inputs)
-    arm_obj[character.SCHEDULE_KEY] = json.dumps(rows)
+        arm_obj[character.INPUTS_KEY] = json.dumps(inputs)
+        arm_obj[character.SCHEDULE_KEY] = json.dumps(rows)
+    except Exception:
+        # never leave a half-built character behind (its old version is already gone;
+        # in the UI, undo brings it back)
+        character.remove(name)
+        raise
 
     end_frame = float(seconds_to_frame(scene, gen.timeline.end))
     last_key = int(math.ceil(float(frames[-1]) - 1e-6))
