@@ -269,7 +269,7 @@ def export_glb(obj, filepath, *, report=None) -> str:
                 export_animations=True, export_animation_mode='ACTIONS',
                 export_frame_range=True, export_frame_step=1,
                 export_force_sampling=True, export_anim_slide_to_zero=True,
-                export_optimize_animation_size=True, export_reset_pose_bones=True,
+                export_optimize_animation_size=False, export_reset_pose_bones=True,
                 export_anim_single_armature=True, export_def_bones=False,
                 export_leaf_bone=False, export_rest_position_armature=True,
                 export_skins=False, export_morph=False,
