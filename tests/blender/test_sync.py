@@ -260,6 +260,29 @@ def test_live_sync_follows_a_moved_strip_and_does_nothing_otherwise(mods, scene,
     assert np.all(np.abs(shift) < 1e-9)
 
 
+def test_live_sync_also_catches_a_move_on_frame_change(mods, scene, tmp_path):
+    """An edit that tags no depsgraph update is caught when the frame changes."""
+    sync = mods["sync"]
+    strip = add_sound(scene, tmp_path, "narration", 3.0, 48)
+    assert generate(scene, NARRATION) == {'FINISHED'}
+    before = _footfalls(plan_of(mods, armature(mods, scene)))
+    scene.walkscript_live_sync = True
+    n = sync.stats["regenerations"]
+    dg_handlers = bpy.app.handlers.depsgraph_update_post
+    dg_handlers.remove(sync._on_depsgraph_update_post)      # only the frame handler is left
+    try:
+        strip.frame_start += 12
+        scene.frame_set(10)
+        assert sync.stats["regenerations"] == n + 1
+        for f in range(11, 20):                               # playback: no more work
+            scene.frame_set(f)
+        assert sync.stats["regenerations"] == n + 1
+    finally:
+        dg_handlers.append(sync._on_depsgraph_update_post)
+    shift = _footfalls(plan_of(mods, armature(mods, scene))) - before
+    assert np.all(np.abs(shift - 0.5) < 1e-9)
+
+
 def test_live_sync_with_a_deleted_strip_keeps_the_walk_and_reports(mods, scene, tmp_path):
     sync = mods["sync"]
     strip = add_sound(scene, tmp_path, "narration", 3.0, 48)
@@ -324,10 +347,12 @@ def test_handlers_are_removed_on_unregister(mods, ws):
     from conftest import EXT_MODULE
     sync = mods["sync"]
     assert sync._on_depsgraph_update_post in bpy.app.handlers.depsgraph_update_post
+    assert sync._on_frame_change_post in bpy.app.handlers.frame_change_post
     addon_utils.disable(EXT_MODULE, default_set=True)
     try:
-        names = [h.__name__ for h in bpy.app.handlers.depsgraph_update_post]
-        assert "_on_depsgraph_update_post" not in names
+        for hs in (bpy.app.handlers.depsgraph_update_post, bpy.app.handlers.frame_change_post,
+                   bpy.app.handlers.load_post):
+            assert not [h for h in hs if h.__module__ == sync.__name__]
         assert not hasattr(bpy.types.Scene, "walkscript_live_sync")
         assert not hasattr(bpy.types, "WALKSCRIPT_PT_sync")
     finally:

@@ -510,8 +510,16 @@ def _on_load_post(*_args):
     last_errors.clear()
 
 
+@persistent
+def _on_frame_change_post(scene, depsgraph=None):
+    """A fallback for edits that tag no depsgraph update: scrubbing or playing catches
+    them. The same cheap fingerprint test runs first, so playback costs next to nothing."""
+    _on_depsgraph_update_post(scene, depsgraph)
+
+
 _HANDLERS = (
     (bpy.app.handlers.depsgraph_update_post, _on_depsgraph_update_post),
+    (bpy.app.handlers.frame_change_post, _on_frame_change_post),
     (bpy.app.handlers.load_post, _on_load_post),
 )
 
