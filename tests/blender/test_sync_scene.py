@@ -226,3 +226,17 @@ def test_an_edge_anchor_moves_only_with_its_own_edge(scene):
         ('at strip("music").end + 1', (3.0,), (3.5,))]
     assert moved[0].describe(scene) == 'line 2: at strip("music").end + 1: frame 73 -> frame 85'
     assert moved[0].describe() == 'line 2: at strip("music").end + 1: 3 s -> 3.5 s'
+
+
+def test_command_rows_without_a_stored_schedule_resolve_the_stored_inputs(scene):
+    scene.timeline_markers.new("door", frame=97)                    # 4.0 s
+    text = 'walk from(0,0,0) to(2,0,0) during 3\nwait until marker("door")\n'
+    obj = _fake_character(scene, text, sync.scene_markers(scene), {})
+    assert sync.SCHEDULE_KEY not in obj.keys()
+    rows = sync.command_rows(obj, scene)
+    assert [(r.kind, r.line, r.anchors, r.start_frame, r.end_frame, r.moved) for r in rows] == [
+        ("walk", 1, (), 1.0, 73.0, ()),
+        ("wait", 2, ('until marker("door")',), 73.0, 97.0, ())]
+    scene.timeline_markers["door"].frame = 109
+    assert sync.command_rows(obj, scene)[1].moved == (
+        'line 2: until marker("door"): frame 97 -> frame 109',)

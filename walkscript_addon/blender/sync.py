@@ -34,6 +34,7 @@ from ..core.errors import ScriptError
 from ..core.script import Anchor, BeatSteps, Script, Turn, Wait, Walk, parse
 
 INPUTS_KEY = "walkscript_inputs"     # JSON custom property the generate worker stores on the armature
+SCHEDULE_KEY = "walkscript_schedule"  # JSON per-command schedule it stores beside it
 LIVE_SYNC_PROP = "walkscript_live_sync"  # BoolProperty on bpy.types.Scene (registered by sync_ui)
 
 # Two anchor values are the same when they agree to this many seconds. Values are computed
@@ -578,18 +579,26 @@ def _generated_timeline(inputs: dict):
 
 
 def command_rows(obj, scene) -> List[CommandRow]:
-    """Per command of ``obj``'s generated script: its anchors, frames and what moved."""
+    """Per command of ``obj``'s generated script: its anchors, frames and what moved.
+
+    Frames are the ones keyed, from the schedule the generate worker stores on the
+    armature; without one they come from resolving the stored inputs again."""
     inputs = stored_inputs(obj)
     if inputs is None:
         return []
-    timeline = _generated_timeline(inputs)
     refs = _references_of_text(inputs["text"])
     moved = moved_anchors(obj, scene)
+    raw = obj.get(SCHEDULE_KEY)
+    if raw:
+        spans = [(int(r["index"]), str(r["kind"]), int(r["line"]),
+                  float(r["start_frame"]), float(r["end_frame"])) for r in json.loads(raw)]
+    else:
+        spans = [(tc.index, tc.kind, tc.line, seconds_to_frame(scene, tc.start),
+                  seconds_to_frame(scene, tc.end))
+                 for tc in _generated_timeline(inputs).commands]
     rows = []
-    for tc in timeline.commands:
-        mine = tuple(r.text for r in refs if r.command == tc.index)
-        mv = tuple(m.describe(scene) for m in moved if m.ref.command == tc.index)
-        rows.append(CommandRow(tc.index, tc.kind, tc.line, mine,
-                               seconds_to_frame(scene, tc.start),
-                               seconds_to_frame(scene, tc.end), mv))
+    for index, kind, line, f0, f1 in spans:
+        mine = tuple(r.text for r in refs if r.command == index)
+        mv = tuple(m.describe(scene) for m in moved if m.ref.command == index)
+        rows.append(CommandRow(index, kind, line, mine, f0, f1, mv))
     return rows
