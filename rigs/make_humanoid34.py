@@ -123,7 +123,7 @@ def axes():
           "knee turns toward the figure's right: " + ("internal" if m > 0 else "external")
           + " rotation")
         a(f"{s}_knee_flex", f"{s}_knee", "x", "bend knee", 0, 140, "shank back (flexion)")
-        a(f"{s}_ankle_flex", f"{s}_talocrural", "x", "point foot", -40, 50,
+        a(f"{s}_ankle_flex", f"{s}_talocrural", "x", "point foot", -45, 50,
           "toes down (plantarflexion)")
         a(f"{s}_ankle_roll", f"{s}_talocrural", "y", "roll foot", -30, 30,
           "sole turns toward the figure's left (+X)")

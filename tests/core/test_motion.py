@@ -147,6 +147,12 @@ def test_no_axis_faster_than_the_stated_bound(name, fps):
     assert root_speed < 3.0
 
 
+@pytest.mark.parametrize("fps", [24.0, 30.0, 60.0])
+def test_comfortable_walk_stays_well_below_the_bound(fps):
+    m, _ = motion_of("seed", fps)
+    assert metrics.max_axis_speed(m).max() <= 12.0      # real knee peaks are ~7-10 rad/s
+
+
 def test_same_footprints_at_any_fps():
     a, pa = motion_of("seed", 30.0)
     b, pb = motion_of("seed", 60.0)
