@@ -82,12 +82,23 @@ class WALKSCRIPT_OT_resync(bpy.types.Operator):
             where = f"{obj.name}: " if obj is not None else ""
             self.report({'ERROR'}, f"{where}{err}")
             return {'CANCELLED'}
-        done = []
+        # each regeneration is all or nothing (the worker builds everything before it
+        # touches the scene); the motion stage can still refuse a walk the plan allowed
+        done, failed = [], []
         for obj in targets:
             name = obj.name
-            moved = sync.resync(obj, scene)
+            try:
+                moved = sync.resync(obj, scene)
+            except (ScriptError, ValueError) as err:
+                failed.append(f"{name}: {err}")
+                continue
             sync.last_errors.pop(name, None)
             done.append(f"{name} ({len(moved)} moved)" if moved else name)
+        if not done:
+            self.report({'ERROR'}, "; ".join(failed))
+            return {'CANCELLED'}
+        for msg in failed:
+            self.report({'WARNING'}, "not re-synced: " + msg)
         self.report({'INFO'}, "re-synced " + ", ".join(done))
         return {'FINISHED'}
 
