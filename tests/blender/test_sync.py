@@ -209,6 +209,29 @@ def test_moving_the_strip_and_resyncing_shifts_every_footfall_by_half_a_second(
     assert walking_motion(pose_at(scene, new_obj, 61), pose_at(scene, new_obj, 1)) > 1e-4
 
 
+def test_resync_regenerates_only_the_characters_whose_anchors_moved(mods, scene, tmp_path):
+    sync = mods["sync"]
+    narration = add_sound(scene, tmp_path, "narration", 3.0, 48)
+    add_sound(scene, tmp_path, "music", 3.0, 150)
+    assert generate(scene, NARRATION, name="anna") == {'FINISHED'}
+    assert generate(scene, 'walk from(0,0,2) to(2.4,0,2) during strip("music")\n',
+                    name="ben") == {'FINISHED'}
+    anna, ben = armature(mods, scene, "anna"), armature(mods, scene, "ben")
+    uids = {"anna": anna.session_uid, "ben": ben.session_uid}
+    narration.frame_start += 12
+    assert [o.name for o in sync.generated_characters(scene)
+            if sync.moved_anchors(o, scene)] == [anna.name]
+    n = sync.stats["regenerations"]
+    assert bpy.ops.walkscript.resync() == {'FINISHED'}
+    assert sync.stats["regenerations"] == n + 1
+    assert armature(mods, scene, "anna").session_uid != uids["anna"]
+    assert armature(mods, scene, "ben").session_uid == uids["ben"]
+    assert all(not sync.moved_anchors(o, scene) for o in sync.generated_characters(scene))
+    # naming a character that does not exist lists the ones that do
+    with pytest.raises(RuntimeError, match=r"no generated character 'carl' .*anna, ben"):
+        bpy.ops.walkscript.resync(character="carl")
+
+
 def test_live_sync_follows_a_moved_strip_and_does_nothing_otherwise(mods, scene, tmp_path):
     sync = mods["sync"]
     strip = add_sound(scene, tmp_path, "narration", 3.0, 48)
