@@ -75,3 +75,17 @@ def test_seed_text_operator_makes_a_text_block(ws, scene):
     with open(ws.operators.SEED_PATH, encoding="utf-8") as fh:
         assert text.as_string().strip() == fh.read().strip()
     assert "walk" in text.as_string()
+
+
+def test_package_imports_without_bpy():
+    """The core CLI imports walkscript_addon: that must not need bpy."""
+    import subprocess
+    import sys
+    from conftest import ROOT
+    code = ("import sys; sys.modules['bpy'] = None\n"
+            "import walkscript_addon, walkscript_addon.core.pipeline\n"
+            "assert walkscript_addon.ADDON_PACKAGE == 'walkscript_addon'\n"
+            "try:\n    walkscript_addon.register()\nexcept ImportError:\n    print('lazy')\n")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "lazy"      # bpy is needed only once register() runs
