@@ -371,7 +371,7 @@ def moved_anchors(obj, scene) -> List[MovedAnchor]:
 # re-sync and Live Sync
 # --------------------------------------------------------------------------------------
 
-#: counts of the work done, for tests and the panel: every regeneration this module
+#: counts of the work done (tests and benchmarks read them): every regeneration this module
 #: started, and every Live Sync check that got past the unchanged-fingerprint test.
 stats = {"regenerations": 0, "live_checks": 0}
 
