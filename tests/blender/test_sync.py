@@ -485,18 +485,19 @@ def test_moving_a_beat_marker_is_a_moved_anchor_and_resync_follows(mods, scene):
 
 def _fails_unchanged(scene, body, *needles):
     """Generate Walk must cancel with a message holding every needle; the scene stays."""
-    counts = datablock_counts(bpy)
     objects = sorted(o.name for o in bpy.data.objects)
     text = bpy.data.texts.get("walk") or text_block("walk", body)
     text.from_string(body)
     counts = datablock_counts(bpy)
     scene.walkscript.text = text
+    frames = (scene.frame_start, scene.frame_end, scene.frame_current)
     messages = []
     with pytest.raises(RuntimeError) as e:      # bpy.ops raise on an ERROR report
         bpy.ops.walkscript.generate_walk()
     messages.append(str(e.value))
     assert datablock_counts(bpy) == counts
     assert sorted(o.name for o in bpy.data.objects) == objects
+    assert (scene.frame_start, scene.frame_end, scene.frame_current) == frames
     for needle in needles:
         assert needle in messages[0], (needle, messages[0])
     return messages[0]
