@@ -16,7 +16,7 @@ from walkscript_addon.core.rig import load_rig, quat_to_matrix
 
 SEED = "walk from(-5,0,0) to(5,0,0) during10.0 rightfirst\nturn.to(0,0,1)\n"
 TURN = "turn.to(1,0,0) during2.0\n"
-END_180 = "walk from(0,0,0) to(0,0,6) during7.5\nturn.to(0,0,-1)\n"
+END_180 = "walk from(0,0,0) to(0,0,6) during8.0\nturn.to(0,0,-1)\n"
 MULTI = ("walk from(0,0,0) to(3,0,0) during4\nwait 3\n"
          "walk to(3,0,3) during5 leftfirst\nturn.to(-1,0,0)\n")
 SCRIPTS = {"seed": SEED, "turn": TURN, "end180": END_180, "multi": MULTI}
@@ -216,7 +216,7 @@ def test_seed_walks_at_a_comfortable_speed():
 def test_realism_at_a_comfortable_speed(name):
     m, cycles = _steady(name)
     if name == "end180":
-        assert 1.2 <= cycles[0].speed <= 1.45
+        assert 1.2 <= cycles[0].speed <= 1.4
     rs = [metrics.realism(m, c) for c in cycles]
     for r in rs:
         assert 0.58 <= r.stance_fraction <= 0.66, r
