@@ -251,3 +251,13 @@ def test_a_failure_while_building_leaves_no_half_character(ws, scene, monkeypatc
         assert ws.blender.character.owned("walker", kind) == [], kind
     assert ws.blender.character.counts() == before
     assert bpy.data.objects["user_obj"] == user
+
+
+def test_generate_into_a_scene_that_is_not_the_active_one(ws, scene):
+    other = bpy.data.scenes.new("Other")
+    other.render.fps = 30
+    res = ws.blender.generate.generate_walk(other, SEED, name="visitor")
+    assert other.objects.get("visitor") is res.armature
+    assert scene.objects.get("visitor") is None and bpy.context.scene == scene
+    assert json.loads(res.armature["walkscript_inputs"])["fps"] == 30.0
+    assert other.frame_end >= math.ceil(res.frame_end - 1e-6)

@@ -40,12 +40,7 @@ class WalkResult:
 
 def _scene_and_context(scene_or_context):
     if isinstance(scene_or_context, bpy.types.Scene):
-        scene = scene_or_context
-        ctx = bpy.context
-        if ctx.scene != scene:
-            raise ValueError(f"scene {scene.name!r} is not the context's scene "
-                             f"({ctx.scene.name!r}); pass a context whose scene it is")
-        return scene, ctx
+        return scene_or_context, bpy.context
     return scene_or_context.scene, scene_or_context
 
 
@@ -83,10 +78,19 @@ def generate_walk(scene_or_context, text: str, *, name: str = "walker", height: 
                   text_block: str = "", report: Optional[Report] = None) -> WalkResult:
     """Generate (or regenerate) character ``name`` walking ``text`` in the scene.
 
+    scene_or_context: a context (the operator's) or a Scene; a scene other than the
+    context's is worked on through a context override of its first view layer.
     markers/strips: seconds from frame_start; None reads them from the scene.
     Raises ScriptError (scene untouched) for a bad script or an infeasible walk.
     """
     scene, context = _scene_and_context(scene_or_context)
+    if context.scene != scene:
+        if not scene.view_layers:
+            raise ValueError(f"scene {scene.name!r} has no view layer")
+        with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
+            return generate_walk(bpy.context, text, name=name, height=height,
+                                 first_foot=first_foot, markers=markers, strips=strips,
+                                 text_block=text_block, report=report)
     name = (name or "").strip()
     if not name:
         raise ValueError("the character needs a name")
