@@ -365,6 +365,14 @@ def test_marker_and_strip_edge_anchors_follow_under_live_sync(mods, scene, tmp_p
     assert max_motion(pose_at(scene, obj, 327), end) < 1e-6
 
 
+def test_sync_panel_without_a_character_says_so(mods, scene):
+    layout = LayoutRecorder()
+    bpy.types.WALKSCRIPT_PT_sync.draw(SimpleNamespace(layout=layout), bpy.context)
+    assert ("prop", "walkscript_live_sync") in layout.log
+    assert layout.labels() == ["No generated character in this scene"]
+    assert bpy.ops.walkscript.resync() == {'CANCELLED'}      # nothing to do, no error
+
+
 def test_handlers_are_removed_on_unregister(mods, ws):
     import addon_utils
     from conftest import EXT_MODULE
