@@ -8,8 +8,9 @@ Feet (``foot_tracks``)
 A foot is, at every instant, in one of four states (plan.py's contact times):
 
 - heel rocker  [t_strike, t_land]: the foot rolls down about its heel point, which stays
-  fixed on the ground; its pitch (toes up) falls from ``phi_s`` to 0 as phi_s (1-u)^2,
-  so it arrives flat with zero angular velocity;
+  fixed on the ground; its pitch (toes up) falls from ``phi_s`` to 0 as
+  phi_s (1-u)^2 (1 + 2 e u) (``heel_rocker_profile``), already rolling at the strike and
+  arriving flat with zero angular velocity;
 - flat         [t_land, t_lift]: ankle straight above the footprint point at ankle
   height, sole on the ground, toes straight;
 - toe rocker   [t_lift, t_off]: the heel rises, the foot rolls about the ball (which
@@ -22,12 +23,15 @@ A foot is, at every instant, in one of four states (plan.py's contact times):
   continue the toe rocker's velocity at toe-off and arrive with the heel rocker's
   velocity at heel strike, where the heel point has zero velocity (the landing is
   at rest relative to the ground). The ankle height adds two bumps with zero value and
-  slope at both ends: an early lift (peak at a third of the swing, the knee folding
-  after toe-off, scaled with the stride) and a clearance bump sized per swing so the
-  lowest point of the forefoot over the middle of the swing (u in [0.2, 0.8]) is
-  ``TOE_CLEARANCE`` (Winter's 1.3 cm). Heading turns with a quintic smoothstep. While
-  the foot points down the toes are kept from pointing below the horizontal (a smooth
-  max), so the toe tip never digs in.
+  slope at both ends: an early lift (peak at a quarter of the swing, the knee folding
+  after toe-off, scaled with the stride) and a mid-swing correction of either sign,
+  sized per swing so the lowest point of the forefoot over mid-swing
+  (``CLEARANCE_WINDOW``) is exactly ``TOE_CLEARANCE`` (Winter's 1.3 cm) - not a
+  marching foot - and raised further if any sole point would otherwise come within
+  ``GROUND_MARGIN`` of the ground elsewhere in the swing. Heading turns with a quintic
+  smoothstep. The toes straighten over the first ``TOE_RELAX`` of the swing but are
+  kept from pointing below the horizontal while the foot points down (a smooth max),
+  so the toe tip never digs in.
 
 ``phi_s`` and ``phi_o`` are ``HEEL_STRIKE_PITCH`` / ``TOE_OFF_PITCH`` scaled by the step's
 stride relative to a comfortable stride, and capped so the rocker's peak pitch rate stays
