@@ -140,8 +140,9 @@ def _ensure_addon(module: str, op) -> None:
 @contextmanager
 def _others_hidden(scene, keep):
     """Hide every other object of the scene from the viewport (depsgraph) while an exporter
-    steps through the frames: evaluation then costs only the character (the glTF exporter's
-    own 'disable viewport for other objects' option, done by hand for BVH). Restored."""
+    steps through the frames: each frame's evaluation then costs only the character (the
+    footprint empties alone double it). The glTF exporter's own 'disable viewport' option
+    does nothing here (it acts only when it caches a single object). Restored."""
     keep = {o.name for o in keep}
     hidden = []
     try:
@@ -258,7 +259,8 @@ def export_glb(obj, filepath, *, report=None) -> str:
     _ensure_addon("io_scene_gltf2", bpy.ops.export_scene.gltf)
     tmp = _temp_name(path, ".glb")
     try:
-        with _export_state(scene, obj, parts, (first, last)), _quiet_gltf():
+        with _export_state(scene, obj, parts, (first, last)), _others_hidden(scene, parts), \
+                _quiet_gltf():
             res = bpy.ops.export_scene.gltf(**_known_options(
                 bpy.ops.export_scene.gltf,
                 filepath=tmp, check_existing=False, export_format='GLB',
@@ -272,8 +274,7 @@ def export_glb(obj, filepath, *, report=None) -> str:
                 export_optimize_animation_size=False, export_reset_pose_bones=True,
                 export_anim_single_armature=True, export_def_bones=False,
                 export_leaf_bone=False, export_rest_position_armature=True,
-                export_skins=False, export_morph=False,
-                export_optimize_disable_viewport=True))
+                export_skins=False, export_morph=False))
         if 'FINISHED' not in res:
             raise ExportError(f"Blender's glTF exporter did not finish: {res}")
         if not os.path.isfile(tmp) or os.path.getsize(tmp) == 0:
