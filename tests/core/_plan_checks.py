@@ -4,7 +4,14 @@
 contact order per footprint, a foot's footprints disjoint in time, alternation within each
 command (starting with its first foot), per-step turn within the limit, no foot crossing
 the other's centre line, exact final pairs (side by side, centred on the command's `to`,
-facing its end direction, planted to the command's end) and exact timing.
+facing its end direction, planted to the command's end), exact timing, and sole
+clearance: two footprints planted at the same time have soles (figure.foot_length x
+figure.foot_width rectangles, ankle a quarter of the length from the heel) at least
+SOLE_CLEARANCE apart, or, if the feet are parallel, at least the standing pair's own gap
+(step_width - foot_width, 6.5 mm at every height) when that is smaller.
+``swing_violations(plan)``: a swinging foot's straight ankle path between its two
+footprints never enters the sole of the other foot planted meanwhile.
+This file computes the geometry on its own (segment tests), not with the planner's code.
 """
 from __future__ import annotations
 
@@ -12,7 +19,7 @@ import math
 
 import numpy as np
 
-from walkscript_addon.core.planner import TURN_LIMIT
+from walkscript_addon.core.planner import SOLE_CLEARANCE, TURN_LIMIT
 from walkscript_addon.core.timeline import heading_of, wrap_angle
 
 POS_TOL = 1e-6
@@ -29,6 +36,107 @@ def lateral_clearance(new, planted):
     side = 1.0 if new.foot == "right" else -1.0
     d = np.subtract(new.position, planted.position)
     return side * float(np.dot(d, right_of(planted.direction)))
+
+
+def sole_corners(f, figure):
+    """The sole rectangle of footprint f: 4 (x, z) corners, heel-right first."""
+    c = np.array([f.position[0], f.position[2]])
+    d = np.array([f.direction[0], f.direction[2]])
+    d = d / np.linalg.norm(d)
+    n = np.array([-d[1], d[0]])
+    heel, toe = -0.25 * figure.foot_length, 0.75 * figure.foot_length
+    half = 0.5 * figure.foot_width
+    return np.array([c + heel * d - half * n, c + toe * d - half * n,
+                     c + toe * d + half * n, c + heel * d + half * n])
+
+
+def _cross(a, b):
+    return a[0] * b[1] - a[1] * b[0]
+
+
+def _segments_cross(p, q, r, s):
+    """Do segments pq and rs intersect (touching counts)?"""
+    d1, d2 = _cross(q - p, r - p), _cross(q - p, s - p)
+    d3, d4 = _cross(s - r, p - r), _cross(s - r, q - r)
+    eps = 1e-12
+    if abs(d1) < eps and abs(d2) < eps:          # on one line: do their spans overlap?
+        u = q - p
+        t = sorted((0.0, float(np.dot(u, u))))
+        v = sorted((float(np.dot(r - p, u)), float(np.dot(s - p, u))))
+        return v[0] <= t[1] and t[0] <= v[1]
+    return d1 * d2 <= 0 and d3 * d4 <= 0
+
+
+def _point_segment(p, a, b):
+    t = np.clip(np.dot(p - a, b - a) / np.dot(b - a, b - a), 0.0, 1.0)
+    return float(np.linalg.norm(p - (a + t * (b - a))))
+
+
+def _inside(p, poly):
+    """Point p inside (or on) the convex polygon poly (either winding)."""
+    signs = [_cross(poly[(k + 1) % 4] - poly[k], p - poly[k]) for k in range(4)]
+    return all(v >= 0 for v in signs) or all(v <= 0 for v in signs)
+
+
+def polygon_gap(P, Q):
+    """Distance between two convex quadrilaterals; 0 if they touch or overlap."""
+    edges_p = [(P[k], P[(k + 1) % 4]) for k in range(4)]
+    edges_q = [(Q[k], Q[(k + 1) % 4]) for k in range(4)]
+    if any(_segments_cross(a, b, c, d) for a, b in edges_p for c, d in edges_q) or \
+            _inside(P[0], Q) or _inside(Q[0], P):
+        return 0.0
+    return min(min(_point_segment(p, c, d) for p in P for c, d in edges_q),
+               min(_point_segment(q, a, b) for q in Q for a, b in edges_p))
+
+
+def segment_enters(a, b, poly):
+    """Does the segment ab pass through the inside of the convex polygon?"""
+    if np.array_equal(a, b):
+        return _inside(a, poly)
+    return _inside(a, poly) or _inside(b, poly) or any(
+        _segments_cross(a, b, poly[k], poly[(k + 1) % 4]) for k in range(4))
+
+
+def planted_together(f, g):
+    """Footprints of different feet whose contact intervals [t_strike, t_off] overlap."""
+    return f.t_strike < g.t_off - TIME_TOL and g.t_strike < f.t_off - TIME_TOL
+
+
+def sole_violations(plan):
+    out = []
+    fig = plan.figure
+    parallel_gap = min(SOLE_CLEARANCE, fig.step_width - fig.foot_width)
+    rights = [f for f in plan.footprints if f.foot == "right"]
+    lefts = [f for f in plan.footprints if f.foot == "left"]
+    for r in rights:
+        for l in lefts:
+            if not planted_together(r, l):
+                continue
+            turn = abs(wrap_angle(heading_of(r.direction) - heading_of(l.direction)))
+            need = parallel_gap if turn < 1e-9 else SOLE_CLEARANCE
+            gap = polygon_gap(sole_corners(r, fig), sole_corners(l, fig))
+            if gap < need - 1e-9:
+                out.append(f"soles of footprints {r.index} (right) and {l.index} (left), planted "
+                           f"together at {math.degrees(turn):.1f} deg, are {gap * 100:.2f} cm "
+                           f"apart, less than {need * 100:.2f} cm")
+    return out
+
+
+def swing_violations(plan):
+    out = []
+    fig = plan.figure
+    for foot in ("right", "left"):
+        own = [f for f in plan.footprints if f.foot == foot]
+        other = [f for f in plan.footprints if f.foot != foot]
+        for a, b in zip(own, own[1:]):
+            pa = np.array([a.position[0], a.position[2]])
+            pb = np.array([b.position[0], b.position[2]])
+            for g in other:      # planted while the foot swings from a to b
+                if g.t_strike < b.t_strike - TIME_TOL and a.t_off < g.t_off - TIME_TOL:
+                    if segment_enters(pa, pb, sole_corners(g, fig)):
+                        out.append(f"{foot} swing {a.index}->{b.index}: the ankle's straight "
+                                   f"path crosses the sole of footprint {g.index}")
+    return out
 
 
 def final_pair(plan, command_index):
@@ -114,6 +222,7 @@ def plan_violations(plan):
         for f in (r, l):
             if f.t_lift != tl.end or f.t_off != tl.end:
                 out.append(f"final {f.foot} not planted to the end of the script")
+    out.extend(sole_violations(plan))
     idx = [f.index for f in fps]
     if idx != list(range(len(fps))):
         out.append("indices are not 0..n-1 in order")

@@ -10,14 +10,15 @@ import pytest
 from walkscript_addon.core.errors import ScriptError
 from walkscript_addon.core.figure import Figure
 from walkscript_addon.core.plan import footprints_from_json, plan_to_json
-from walkscript_addon.core.planner import (INIT_WEIGHT, STOP_WEIGHT, TURN_LIMIT,
-                                           double_support_fraction,
+from walkscript_addon.core.planner import (INIT_WEIGHT, SOLE_CLEARANCE, STOP_WEIGHT,
+                                           TURN_LIMIT, double_support_fraction,
                                            feasible_duration_range, plan_footsteps,
                                            step_time_range)
 from walkscript_addon.core.script import parse
 from walkscript_addon.core.timeline import fmt_time, resolve
 
-from _plan_checks import final_pair, plan_violations, right_of
+from _plan_checks import (final_pair, plan_violations, planted_together, polygon_gap,
+                          right_of, sole_corners, swing_violations)
 
 SEED = "walk from(-5,0,0) to(5,0,0) during10.0 rightfirst\nturn.to(0,0,1)\n"
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -128,7 +129,10 @@ def centre_of(f, w):
 
 def test_seed_step_time_times_length_is_constant(seed):
     """The seed's rule t_step * l_step = const holds for every walking step; the first
-    step's time also holds the initial weight shift (INIT_WEIGHT steady step times)."""
+    step's time also holds the initial weight shift (INIT_WEIGHT steady step times). The
+    arrival, which already turns into the end facing, is placed for sole clearance (its
+    length in the model, speed * time, keeps the rule; its footprint is moved 5 cm along
+    the path, checked in test_turning_arrival_is_moved_only_for_the_soles)."""
     w = seed.figure.step_width
     xs = [centre_of(f, w)[0] for f in seed.footprints]
     steps = walking_steps(seed)
@@ -137,6 +141,8 @@ def test_seed_step_time_times_length_is_constant(seed):
     products = []
     for k, (f, tau) in enumerate(steps):
         length = xs[f.index] - xs[f.index - 1]
+        if f.direction != (1.0, 0.0, 0.0):          # the turned arrival: its model length
+            length = f.speed * tau
         if k == 0:
             tau -= INIT_WEIGHT * steady_time
         products.append(tau * length)
@@ -210,9 +216,11 @@ def test_standalone_turn_steps_on_the_spot():
     placed = [f for f in plan.footprints if f.command == 1]
     assert placed[0].foot == "left"
     w = plan.figure.step_width
-    for f in placed:
+    for f in placed[-2:]:          # the final pair about the spot
         assert math.dist(f.position, (1.0, 0.0, 4.0)) == pytest.approx(w / 2, abs=1e-12)
-        assert f.speed == 0.0
+    for f in placed[:-2]:          # the others step out as far as their soles need
+        assert w / 2 <= math.dist(f.position, (1.0, 0.0, 4.0)) < 0.25
+    assert all(f.speed == 0.0 for f in placed)
     assert len(placed) == 5        # ceil(180/45) turning steps and the close
 
 
@@ -478,7 +486,8 @@ def test_zero_length_walk_with_a_turn_steps_on_the_spot():
     placed = [f for f in plan.footprints if f.command == 0]
     assert len(placed) == 3 and all(f.speed == 0.0 for f in placed)   # 45, 90, close
     w = plan.figure.step_width
-    assert all(math.dist(f.position, (1, 0, 1)) == pytest.approx(w / 2) for f in placed)
+    assert all(math.dist(f.position, (1, 0, 1)) == pytest.approx(w / 2) for f in placed[1:])
+    assert math.dist(placed[0].position, (1, 0, 1)) > w / 2     # stepped out for its sole
 
 
 def test_a_short_walk_too_quick_for_any_cadence():
@@ -511,3 +520,115 @@ def test_an_about_face_turns_toward_the_first_foot(foot, sign):
     # heading 0 (+Z) turning left (heading up) points the first footprint toward +X
     assert math.atan2(first.direction[0], first.direction[2]) == pytest.approx(sign * math.pi / 4)
     assert plan_violations(plan) == []
+
+
+# -- sole clearance ---------------------------------------------------------------------------
+
+def min_gaps(plan):
+    """(turned, parallel): the smallest sole gaps of footprints planted together, for
+    pairs at an angle and for parallel pairs."""
+    fig = plan.figure
+    turned, parallel = [], []
+    for r in plan.for_foot("right"):
+        for l in plan.for_foot("left"):
+            if planted_together(r, l):
+                gap = polygon_gap(sole_corners(r, fig), sole_corners(l, fig))
+                (parallel if np.allclose(r.direction, l.direction, atol=1e-12)
+                 else turned).append(gap)
+    return min(turned, default=math.inf), min(parallel)
+
+
+@pytest.mark.parametrize("text", [
+    (EXAMPLES / "turn.walk").read_text(),
+    SEED,
+    "walk from(0,0,0) to(10,0,0) during 10\nturn.to(-1,0,0)",
+    "walk from(0,0,0) to(10,0,0) during 10 leftfirst\nturn.to(-1,0,0)",
+    "walk from(0,0,0) to(3,0,0) during 4\nwalk to(0,0,0) during 5",
+    "turn.to(0,0,-1) during 2.5 rightfirst",
+    "turn.to(1,0,1) during 2",
+    STROLL,
+])
+def test_soles_planted_together_keep_clear(text):
+    """Turned pairs are exactly SOLE_CLEARANCE apart where the geometry needed a move (the
+    planner adds no more than that along the pair's bisector normal, so the nearest points
+    are at least that far), never less; parallel pairs keep the standing gap."""
+    plan = plan_of(text)
+    assert plan_violations(plan) == []
+    assert swing_violations(plan) == []
+    turned, parallel = min_gaps(plan)
+    fig = plan.figure
+    assert turned >= SOLE_CLEARANCE - 1e-9
+    assert parallel == pytest.approx(fig.step_width - fig.foot_width, abs=1e-9)
+
+
+def test_turning_soles_are_moved_by_exactly_what_they_need():
+    """About-face on the spot: a turning pair that had to move is left with exactly
+    SOLE_CLEARANCE between the soles' extents along its bisector normal; the tightest pair
+    is exactly that far apart, no pair nearer, none moved far beyond need (< 3 cm)."""
+    plan = plan_of("turn.to(0,0,-1) during 2.5 leftfirst")
+    turned, _ = min_gaps(plan)
+    assert turned == pytest.approx(SOLE_CLEARANCE, abs=1e-9)
+    fig = plan.figure
+    placed = [f for f in plan.footprints if f.command == 0]
+    before = {"right": plan.footprints[0], "left": plan.footprints[1]}
+    gaps = []
+    for f in placed[:-1]:
+        other = before["left" if f.foot == "right" else "right"]
+        gaps.append(polygon_gap(sole_corners(f, fig), sole_corners(other, fig)))
+        before[f.foot] = f
+    assert len(gaps) == 4 and all(SOLE_CLEARANCE - 1e-9 <= g for g in gaps), gaps
+    assert sorted(gaps)[2] < 0.03, gaps      # the toe-in pairs and the tight toe-out one
+
+
+def test_the_old_turn_about_the_spot_is_caught():
+    """The invariant is not vacuous: the turning pair of a 45 deg turn placed about the
+    spot (ankles at +-w/2 along each foot's right, as before the sole clearance) overlaps."""
+    from walkscript_addon.core.plan import Footprint
+    fig = Figure()
+    w = fig.step_width
+    h = math.radians(45.0)
+    left = Footprint(1, "left", (w / 2 * math.cos(h), 0.0, -w / 2 * math.sin(h)),
+                     (math.sin(h), 0.0, math.cos(h)), 1.0, 1.1, 1.5, 1.6, 0, 0.0)
+    right = Footprint(0, "right", (-w / 2, 0.0, 0.0), (0.0, 0.0, 1.0), 0.0, 0.0, 2.0, 2.0,
+                      -1, 0.0)
+    assert planted_together(left, right)
+    assert polygon_gap(sole_corners(left, fig), sole_corners(right, fig)) == 0.0
+
+
+def test_a_45_degree_turn_takes_two_turning_steps():
+    """One turning step would leave the start pair's standing foot and the end pair's
+    turned foot planted together, both fixed, overlapping: two steps of 22.5 deg."""
+    plan = plan_of("turn.to(1,0,1) during 2")
+    placed = [f for f in plan.footprints if f.command == 0]
+    assert len(placed) == 3
+    heads = [math.degrees(math.atan2(f.direction[0], f.direction[2])) for f in placed]
+    assert heads == pytest.approx([22.5, 45.0, 45.0])
+    with pytest.raises(ScriptError) as info:
+        plan_of("turn.to(1,0,1) during 1.2")
+    assert info.value.message.startswith("turn on the spot of 45 deg needs at least 1.43 s "
+                                         "(3 steps of at least 0.44 s")
+
+
+def test_a_one_step_walk_ending_turned_turns_on_the_spot():
+    """A one-step walk keeps its arrival square and turns on the spot (its arrival and the
+    standing foot would otherwise both be fixed); longer walks turn with the arrival."""
+    plan = plan_of("walk from(0,0,0) to(0.2,0,0) during 3\nturn.to(1,0,1)")
+    assert plan_violations(plan) == []
+    placed = [f for f in plan.footprints if f.command == 0]
+    assert [f.speed > 0 for f in placed] == [True, False, False]
+    assert placed[0].direction == (1.0, 0.0, 0.0)
+    lo, hi = feasible_duration_range(0.2, Figure(), 0.0, -math.pi / 4)
+    for T in (lo * 1.0001, hi * 0.9999):
+        assert plan_violations(plan_of(f"walk from(0,0,0) to(0.2,0,0) during {T!r}\n"
+                                       f"turn.to(1,0,1)")) == []
+
+
+def test_turning_arrival_is_moved_only_for_the_soles(seed):
+    """The seed's arrival turns 45 deg into the end facing; it steps out along the bisector
+    normal of its pair with the final foot (5 cm farther along the path, 3 cm outward)."""
+    arrival = seed.footprints[-3]
+    h = math.radians(45.0)
+    w = seed.figure.step_width
+    plain = np.array([5.0, 0.0, 0.0]) - w / 2 * right_of((math.sin(h), 0.0, math.cos(h)))
+    moved = np.subtract(arrival.position, plain)
+    assert 0.03 < moved[0] < 0.06 and -0.03 < moved[2] < 0.0

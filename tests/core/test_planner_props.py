@@ -1,6 +1,7 @@
 """Property tests over random feasible walks: exact arrival in time and place, alternation,
 positive contact windows, no foot crossing the other's centre line, per-step turn within
-the limit (all in _plan_checks.plan_violations), and the speed profile's shape."""
+the limit, soles planted together kept clear (all in _plan_checks.plan_violations), swing
+paths clear of the planted sole, and the speed profile's shape."""
 import math
 
 import numpy as np
@@ -13,7 +14,7 @@ from walkscript_addon.core.planner import (INIT_WEIGHT, STOP_WEIGHT, TURN_LIMIT,
 from walkscript_addon.core.script import Script, Timing, Turn, Walk
 from walkscript_addon.core.timeline import resolve, wrap_angle
 
-from _plan_checks import final_pair, plan_violations
+from _plan_checks import final_pair, plan_violations, swing_violations
 
 angles = st.floats(-math.pi, math.pi, allow_nan=False)
 fractions = st.floats(0.01, 0.99, allow_nan=False)
@@ -60,6 +61,7 @@ def test_random_feasible_walk(distance, direction, x, z, end_facing, u, first, h
                           end_facing=facing),))
     plan = plan_footsteps(resolve(script, fig), fig)
     assert plan_violations(plan) == []
+    assert swing_violations(plan) == []
     tc = plan.timeline.commands[0]
     assert abs(tc.end - (1.0 + T)) < 1e-9
     r, l = final_pair(plan, 0)
@@ -90,6 +92,7 @@ def test_random_two_leg_walk_turning_between(first_dir, second_dir, d1, d2, u1, 
                      Walk(to=c, timing=Timing(at=T1 + gap, during=T2), first_foot=f2)))
     plan = plan_footsteps(resolve(script, fig), fig)
     assert plan_violations(plan) == []
+    assert swing_violations(plan) == []
     assert plan.timeline.end == T1 + gap + T2
     check_speed_shape(plan, 1)
 
@@ -102,12 +105,14 @@ def test_random_turn_on_the_spot(start, target, stretch, first):
         target = start + 0.5
     delta = abs(wrap_angle(target - start))
     fast, _ = step_time_range(fig.hip_height)
-    T = stretch * (math.ceil(delta / TURN_LIMIT - 1e-9) + 1 + INIT_WEIGHT + STOP_WEIGHT) * fast
+    turning = max(2, math.ceil(delta / TURN_LIMIT - 1e-9))   # two at least (sole clearance)
+    T = stretch * (turning + 1 + INIT_WEIGHT + STOP_WEIGHT) * fast
     script = Script((Walk(to=(2 * math.sin(start), 0.0, 2 * math.cos(start)),
                           start=(0.0, 0.0, 0.0), timing=Timing(during=4.0)),
                      Turn(facing=unit(target), timing=Timing(during=T), first_foot=first)))
     plan = plan_footsteps(resolve(script, fig), fig)
     assert plan_violations(plan) == []
+    assert swing_violations(plan) == []
     placed = [f for f in plan.footprints if f.command == 1]
     assert all(f.speed == 0.0 for f in placed)
 

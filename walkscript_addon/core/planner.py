@@ -147,6 +147,8 @@ HEEL_ROCKER = 2.0 / 3.0      # part of the double support before foot flat
 HEEL_RISE = 0.6              # heel rise this far through the preceding single support
 CLOSE_SWING, CLOSE_ROCKER = 0.5, 0.15
 DS_NEXT_CAP = 1.5
+SOLE_CLEARANCE = 0.01        # m between the soles of two planted feet that are not parallel
+ANKLE_FROM_HEEL = 0.25       # the ankle (footprint position) this far along the sole
 
 _SIDE = {"right": 1.0, "left": -1.0}
 _OTHER = {"right": "left", "left": "right"}
@@ -204,7 +206,8 @@ def _ramp_sums(n: int) -> Tuple[float, float, float]:
     return 2 * a + 2 * b + (n - 4), 2 / a + 2 / b + (n - 4), (1.0 if n > 4 else b)
 
 
-def _choose_step_count(L: float, T: float, extra: float, p: float) -> int:
+def _choose_step_count(L: float, T: float, extra: float, p: float,
+                       extra1: Optional[float] = None) -> int:
     """The n whose steady step length best matches 0.672 sqrt(RV_true) p (step 3).
 
     With l = L/sum(r), K = T/(sum(1/r) + extra): longest step r_max l, its speed
@@ -228,7 +231,7 @@ def _choose_step_count(L: float, T: float, extra: float, p: float) -> int:
     best, best_err = 1, math.inf
     for n in sorted(guesses):
         sr, sw, _ = _ramp_sums(n)
-        lk = L * T / (sr * (sw + extra))
+        lk = L * T / (sr * (sw + (extra if n > 1 or extra1 is None else extra1)))
         err = abs(math.log(lk / target))
         if err < best_err - 1e-12:
             best, best_err = n, err
@@ -238,10 +241,21 @@ def _choose_step_count(L: float, T: float, extra: float, p: float) -> int:
 def _turn_counts(d0: float, d1: float) -> Tuple[int, int]:
     """Turning steps on the spot at the start (n_a: the whole start turn, so the first
     walking step starts square to the path) and after the arrival (n_b: the arrival
-    footprint carries the end turn's first increment)."""
+    footprint carries the end turn's first increment; a walk of one step has one more,
+    see _end_turn)."""
     n_a = math.ceil(abs(d0) / TURN_LIMIT - 1e-9) if abs(d0) > 0.0 else 0
     n_b = max(0, math.ceil(abs(d1) / TURN_LIMIT - 1e-9) - 1)
     return n_a, n_b
+
+
+def _end_turn(n: int, n_b: int, d1: float) -> Tuple[int, bool]:
+    """(turning steps after the arrival, whether the arrival carries the first increment)
+    for n walking steps. A one-step walk that ends turned keeps its arrival square and
+    turns wholly on the spot: its arrival and the standing foot are both fixed (the walk's
+    start and end pairs), and turned they would overlap when the step is short."""
+    if n == 1 and math.ceil(abs(d1) / TURN_LIMIT - 1e-9) >= 1:
+        return n_b + 1, False
+    return n_b, True
 
 
 @dataclass(frozen=True)
@@ -255,14 +269,15 @@ class WalkLayout:
     peak_speed: float      # true speed of the longest walking step
 
 
-def _layout_for(L, T, n, n_a, n_b, extra) -> WalkLayout:
+def _layout_for(L, T, n, n_a, n_b, extra, d1=0.0) -> WalkLayout:
     sr, sw, rmax = _ramp_sums(n)
+    n_b_n, arrival_turns = _end_turn(n, n_b, d1)
     l = L / sr
-    K = T / (sw + extra)
-    return WalkLayout(n, n_a, n_b, True, l, K, rmax * rmax * l / K)
+    K = T / (sw + extra + (n_b_n - n_b) * TURN_WEIGHT)
+    return WalkLayout(n, n_a, n_b_n, arrival_turns, l, K, rmax * rmax * l / K)
 
 
-def _step_count_table(L: float, extra: float, p: float):
+def _step_count_table(L: float, extra: float, p: float, d1: float = 0.0):
     """For every candidate n: (n, T_fast(n), T_slow(n), sum r, sum omega), the durations
     between which n walking steps are walkable (both limits are monotone in T for a
     fixed n: speed ~ 1/T, step time ~ T)."""
@@ -273,7 +288,7 @@ def _step_count_table(L: float, extra: float, p: float):
                                                            [a, 2 * a, 2 * a + b, 0.0]))
     sw = np.where(n >= 4, 2 / a + 2 / b + (n - 4), np.choose(np.minimum(n, 4) - 1,
                                                            [1 / a, 2 / a, 2 / a + 1 / b, 0.0]))
-    sw = sw + extra
+    sw = sw + extra + np.where(n == 1, (_end_turn(1, 0, d1)[0]) * TURN_WEIGHT, 0.0)
     rmax = np.where(n > 4, 1.0, np.where(n >= 3, b, a))
     l = L / sr
     t_fast_step, t_slow_step = step_time_range(p)
@@ -290,16 +305,17 @@ def walk_layout(L: float, T: float, d0: float, d1: float, p: float) -> WalkLayou
     count cannot be walked in T, the best-matching count that can (if any)."""
     n_a, n_b = _turn_counts(d0, d1)
     extra = (n_a + n_b) * TURN_WEIGHT + CLOSE_WEIGHT + INIT_WEIGHT
-    lay = _layout_for(L, T, _choose_step_count(L, T, extra, p), n_a, n_b, extra)
+    extra1 = extra + _end_turn(1, 0, d1)[0] * TURN_WEIGHT
+    lay = _layout_for(L, T, _choose_step_count(L, T, extra, p, extra1), n_a, n_b, extra, d1)
     if walk_problem(lay, p) is None:
         return lay
-    n, t_fast, t_slow, sr, sw = _step_count_table(L, extra, p)
+    n, t_fast, t_slow, sr, sw = _step_count_table(L, extra, p, d1)
     ok = (t_fast <= T * (1 + 1e-12)) & (T <= t_slow * (1 + 1e-12))
     if not ok.any():
         return lay
     err = np.abs(np.log(L * T / (sr * sw) / (STEP_COEF ** 2 * p)))
     best = int(n[ok][np.argmin(err[ok])])
-    return _layout_for(L, T, best, n_a, n_b, extra)
+    return _layout_for(L, T, best, n_a, n_b, extra, d1)
 
 
 def walk_problem(lay: WalkLayout, p: float) -> Optional[Tuple[str, str]]:
@@ -334,7 +350,7 @@ def feasible_duration_range(distance: float, figure: Figure = Figure(), start_tu
     p = figure.hip_height
     n_a, n_b = _turn_counts(start_turn, end_turn)
     extra = (n_a + n_b) * TURN_WEIGHT + CLOSE_WEIGHT + INIT_WEIGHT
-    _, t_fast, t_slow, _, _ = _step_count_table(distance, extra, p)
+    _, t_fast, t_slow, _, _ = _step_count_table(distance, extra, p, end_turn)
     ok = t_fast <= t_slow
     if not ok.any():
         raise ValueError(f"no duration walks {distance} m with this model")
@@ -488,7 +504,7 @@ def _assemble_walk(tc, figure, n, n_a, n_b, arrival_turns, lam, land, tau_c, spe
         inc1 = d1 / k_end
         first = n_a + n - 1 if arrival_turns else n_a + n
         heading[first:first + k_end] = th_d + inc1 * np.arange(1, k_end + 1)
-    heading[-1] = th_d + d1
+    heading[-2:] = th_d + d1        # the final pair exactly parallel
     tau = np.diff(land, prepend=tc.start)
     phi = np.empty(N)
     rv_walk = speed[n_a:n_a + n] / p
@@ -509,8 +525,10 @@ def _beat_steps(tc, figure, L, d, th_d, th0, d0, d1, A, B) -> _Steps:
     n_a, n_b = _turn_counts(d0, d1)
     arrival_turns = True
     n = m - n_a - n_b
-    if n < 1:
-        need = n_a + n_b + 1
+    turned = math.ceil(abs(d1) / TURN_LIMIT - 1e-9) >= 1
+    if n < 1 or (n == 1 and turned):
+        # (a one-step walk would turn its end wholly on the spot, _end_turn: one more beat)
+        need = n_a + n_b + 1 + (1 if turned else 0)
         raise ScriptError(f"{m} beat(s) inside this walk, but walking {L:.2f} m with its turns "
                           f"takes at least {need} steps on beats", *loc)
     r = ramp_factors(n)
@@ -572,7 +590,10 @@ def _turn_steps(tc: TimedCommand, figure: Figure) -> _Steps:
     delta = _about_face(wrap_angle(th1 - th0), tc.first_foot)
     T = tc.end - tc.start
     t_fast, t_slow = step_time_range(p)
-    m_min = max(1, math.ceil(abs(delta) / TURN_LIMIT - 1e-9))
+    # two turning steps at least: with one, the turned footprint and the standing foot it
+    # turns past would both be fixed (the command's end and start pairs) and overlap
+    m_min = math.ceil(abs(delta) / TURN_LIMIT - 1e-9)
+    m_min = max(2, m_min) if m_min >= 1 else 1
     ends = INIT_WEIGHT + STOP_WEIGHT     # the weight shift and the settling, in step times
     N = max(m_min + 1, math.ceil(T / t_slow - ends - 1e-12))
     tau = T / (N + ends)
@@ -591,7 +612,7 @@ def _turn_steps(tc: TimedCommand, figure: Figure) -> _Steps:
     land = tc.start + tau * np.cumsum(weights[:-1])
     heading = np.empty(N)
     heading[:m] = th0 + delta * np.arange(1, m + 1) / m
-    heading[-1] = th0 + delta
+    heading[-2:] = th1    # the final pair: th0 + delta, but exactly the scripted facing
     centre = np.tile(np.array(tc.start_pos, dtype=float), (N, 1))
     phi = np.full(N, float(double_support_fraction((STEP_COEF / tau) ** 2)))
     return _Steps(centre, heading, land, tc.end - land[-1], phi, np.zeros(N),
@@ -622,7 +643,7 @@ def plan_footsteps(timeline: Timeline, figure: Figure = Figure()) -> FootprintPl
             steps = _walk_steps(tc, figure)
         else:
             steps = _turn_steps(tc, figure)
-        _apply(steps, tc, pair, recs, w)
+        _apply(steps, tc, pair, recs, figure)
     for rec in pair.values():
         rec.t_lift = rec.t_off = timeline.end
     # deterministic order: t_land, right before left on ties
@@ -639,7 +660,8 @@ def _tup(v) -> Tuple[float, float, float]:
 
 
 def _apply(steps: _Steps, tc: TimedCommand, pair: Dict[str, _Rec], recs: List[_Rec],
-           w: float) -> None:
+           figure: Figure) -> None:
+    w = figure.step_width
     N = len(steps.heading)
     strike, land, lift_prev, off_prev = _contacts(tc.start, steps.land, steps.tau_c, steps.phi,
                                                   steps.apa)
@@ -647,6 +669,7 @@ def _apply(steps: _Steps, tc: TimedCommand, pair: Dict[str, _Rec], recs: List[_R
     side = np.where(np.array(feet) == "right", 1.0, -1.0)
     pos = steps.centre + (0.5 * w * side)[:, None] * _right(steps.heading)
     pos[:, 1] = 0.0
+    _clear_soles(pos, steps.heading, side, pair[_OTHER[tc.first_foot]], figure)
     dirs = _facing(steps.heading)
     pos_l, dirs_l = pos.tolist(), dirs.tolist()
     strike_l, land_l = strike.tolist(), land.tolist()
@@ -664,3 +687,110 @@ def _apply(steps: _Steps, tc: TimedCommand, pair: Dict[str, _Rec], recs: List[_R
     # the final pair stays planted at least to the end of this command
     for rec in pair.values():
         rec.t_lift = rec.t_off = tc.end
+
+
+# ---------------------------------------------------------------------------------------
+# sole clearance (see "Sole clearance" in the module docstring)
+# ---------------------------------------------------------------------------------------
+
+def _sole(x: float, z: float, h: float, figure: Figure):
+    """Corners (x, z) of the sole of a footprint at ankle (x, z) facing heading h."""
+    fx, fz = math.sin(h), math.cos(h)
+    rx, rz = -fz, fx
+    back = ANKLE_FROM_HEEL * figure.foot_length
+    front = figure.foot_length - back
+    half = 0.5 * figure.foot_width
+    return [(x + a * fx + s * half * rx, z + a * fz + s * half * rz)
+            for a, s in ((-back, -1.0), (front, -1.0), (front, 1.0), (-back, 1.0))]
+
+
+def _soles_closer(P, Q, limit: float) -> bool:
+    """Are two sole rectangles (corner lists) nearer than ``limit``? A quick test on the
+    rectangles' own axes first (a gap of ``limit`` along one of them settles it)."""
+    for R in (P, Q):
+        for k in (1, 2):
+            ax, az = R[k - 1][1] - R[k][1], R[k][0] - R[k - 1][0]
+            norm = math.hypot(ax, az)
+            pp = [(ax * u + az * v) / norm for u, v in P]
+            qq = [(ax * u + az * v) / norm for u, v in Q]
+            if min(qq) - max(pp) >= limit or min(pp) - max(qq) >= limit:
+                return False
+    return sole_gap(P, Q) < limit
+
+
+def sole_gap(P, Q) -> float:
+    """Distance between two convex polygons (lists of (x, z) corners); 0 if they touch or
+    overlap."""
+    for R in (P, Q):
+        for k in range(len(R)):
+            ax, az = R[k - 1][1] - R[k][1], R[k][0] - R[k - 1][0]      # edge normal
+            pp = [ax * u + az * v for u, v in P]
+            qq = [ax * u + az * v for u, v in Q]
+            if max(pp) < min(qq) or max(qq) < min(pp):
+                break
+        else:
+            continue
+        break
+    else:
+        return 0.0      # no separating axis: they overlap
+
+    def point_edge(px, pz, a, b):
+        ex, ez = b[0] - a[0], b[1] - a[1]
+        t = ((px - a[0]) * ex + (pz - a[1]) * ez) / (ex * ex + ez * ez)
+        t = min(1.0, max(0.0, t))
+        return math.hypot(px - a[0] - t * ex, pz - a[1] - t * ez)
+
+    return min(min(point_edge(u, v, R[k - 1], R[k]) for u, v in S for k in range(len(R)))
+               for S, R in ((P, Q), (Q, P)))
+
+
+def _support(h: float, nx: float, nz: float, figure: Figure) -> float:
+    """How far the sole of a footprint facing h reaches beyond its ankle along (nx, nz)."""
+    fx, fz = math.sin(h), math.cos(h)
+    along = fx * nx + fz * nz
+    across = -fz * nx + fx * nz
+    back = ANKLE_FROM_HEEL * figure.foot_length
+    reach = (figure.foot_length - back) if along > 0.0 else back
+    return 0.5 * figure.foot_width * abs(across) + reach * abs(along)
+
+
+def _clear_soles(pos: np.ndarray, heading: np.ndarray, side: np.ndarray, before: _Rec,
+                 figure: Figure) -> None:
+    """Widen (in place) the footprints of one command where two that are planted together
+    would come closer than SOLE_CLEARANCE: each step's footprint i and the other foot's
+    footprint before it (``before`` for i = 0). A pair of parallel feet keeps its lateral
+    spacing. Otherwise, if the soles are too close, one footprint of the pair moves
+    along the normal n of the pair's bisector, away from the other, by exactly what makes
+    the soles' extents along n SOLE_CLEARANCE apart (then no point of one sole is nearer
+    than that to the other): the new one, or, for the last two footprints (the final
+    pair, fixed by the command's `to`), the one before. The first footprint of a
+    command can only be fixed if it is not final (a command of at least three steps;
+    _turn_steps and _end_turn see to that for turns)."""
+    N = len(heading)
+    h0 = math.atan2(before.direction[0], before.direction[2])
+    rel = np.diff(heading, prepend=h0)
+    rel = (rel + math.pi) % (2.0 * math.pi) - math.pi
+    for i in np.flatnonzero(np.abs(rel) > 1e-9).tolist():    # parallel pairs keep apart
+        if i == 0:
+            px, pz, ph = before.position[0], before.position[2], h0
+        else:
+            px, pz, ph = float(pos[i - 1, 0]), float(pos[i - 1, 2]), float(heading[i - 1])
+        hi = float(heading[i])
+        xi, zi = float(pos[i, 0]), float(pos[i, 2])
+        if not _soles_closer(_sole(px, pz, ph, figure), _sole(xi, zi, hi, figure),
+                             SOLE_CLEARANCE - 1e-12):
+            continue
+        b = ph + 0.5 * float(rel[i])
+        s = float(side[i])
+        nx, nz = -s * math.cos(b), s * math.sin(b)     # toward footprint i's side
+        gap = (xi - px) * nx + (zi - pz) * nz
+        need = (SOLE_CLEARANCE + _support(ph, nx, nz, figure)
+                + _support(hi, -nx, -nz, figure) - gap)
+        if need <= 0.0:
+            continue
+        if i < N - 2:                   # move footprint i away from the one before
+            pos[i, 0] += need * nx
+            pos[i, 2] += need * nz
+        elif i == N - 2 and i >= 1:     # footprint i is final: move the one before
+            pos[i - 1, 0] -= need * nx
+            pos[i - 1, 2] -= need * nz
