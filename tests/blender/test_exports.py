@@ -65,9 +65,10 @@ def test_glb_validates_and_three_js_plants_the_ankles_on_the_footprints(ws, scen
               sorted(o.name for o in scene.objects if o.select_get()))
     path = exports_of(ws).export_glb(obj, tmp_path / f"{which}.glb")
     assert path == str(tmp_path / f"{which}.glb") and os.listdir(tmp_path) == [f"{which}.glb"]
-    # the scene is as it was: frame range, current frame, selection
+    # the scene is as it was: frame range, current frame, selection, nothing left hidden
     assert (scene.frame_start, scene.frame_end, scene.frame_current,
             sorted(o.name for o in scene.objects if o.select_get())) == before
+    assert not any(o.hide_viewport for o in scene.objects)
 
     t = np.asarray(gen.motion.times) - gen.motion.times[0]
     out = run_gltf_check(path, ANKLES + ("humanoid_root",), [float(x) for x in t])
@@ -108,6 +109,7 @@ def test_bvh_reimported_by_blender_matches_the_core(ws, scene, tmp_path, which):
     res = generate(ws, WALKS[which])
     gen, obj = res.generated, res.armature
     path = exports_of(ws).export_bvh(obj, tmp_path / f"{which}.bvh")
+    assert not any(o.hide_viewport for o in scene.objects)
     text = open(path, encoding="utf-8").read()
     assert text.startswith("HIERARCHY\nROOT humanoid_root\n")
     n = len(gen.motion.times)
