@@ -89,23 +89,59 @@ increments of at most 45 deg:
 - end turn (end facing differs from the walking direction by D1): the arrival footprint
   carries the first increment, then ceil(|D1|/45)-1 steps on the spot; the closing foot
   joins it facing the end direction (a 180 deg end facing takes 3 steps on the spot);
+  a walk of one walking step keeps its arrival square and turns wholly on the spot,
+  ceil(|D1|/45) steps (see Sole clearance: its arrival would be fixed);
 - a turn of exactly 180 deg (on the spot) turns toward the side of the first moving foot;
   a standalone turn without its own first foot steps first with the foot on the side it
   turns to (an open step, see timeline.resolve);
 - a standalone turn (or a zero-length walk that changes facing) steps on the spot:
-  m = ceil(|D|/45) turning steps plus the closing step, more steps if a step would take
-  longer than the slowest steady step (0.672/sqrt(VR_MIN) s), all of equal time but for
-  the weight shift on the first and the settling on the last (as for walks); a step
-  faster than the fastest steady step (0.672/sqrt(RV at Froude 0.5)) is an error.
+  m = max(2, ceil(|D|/45)) turning steps plus the closing step (two at least, see Sole
+  clearance; a turn of up to 45 deg takes two steps of |D|/2), more steps if a step would
+  take longer than the slowest steady step (0.672/sqrt(VR_MIN) s), all of equal time but
+  for the weight shift on the first and the settling on the last (as for walks); a step
+  faster than the fastest steady step (0.672/sqrt(RV at Froude 0.5)) is an error (so a
+  turn of up to 45 deg needs at least 3.25 fastest steps, 1.43 s at 1.70 m; 90 deg the
+  same; 180 deg 5.25, 2.31 s).
 Feet are placed at the step's centre point +-w/2 along the foot's own right vector
 (right foot on the right); walking centre points lie on the straight path from `from` to
-`to`, so each foot stays on its own side of the path; turning steps on the spot rotate
-about the spot, so a foot never crosses the other's centre line.
-Known limit: rotating about the spot keeps the ankle points apart, not the whole soles;
-at 45 deg between the feet the heels (toe out) or toes (toe in) of the two soles overlap
-by a few centimetres on turning steps on the spot. Open-and-close step turns (the inside
-foot opens pivoting on its heel, the other closes parallel) would avoid it at the cost of
-about twice the turning steps.
+`to`, so each foot stays on its own side of the path; turning steps on the spot centre
+on the spot, then step out as the soles need (below); a foot never crosses the other's
+centre line.
+
+Sole clearance
+==============
+The sole is the rectangle figure.foot_length x figure.foot_width along the footprint's
+direction with the ankle (the footprint position) ANKLE_FROM_HEEL = 0.25 of the length
+from the heel (as in com.py). Two footprints planted at the same time (a step's new
+footprint and the other foot's footprint before it; nothing else is ever planted
+together) keep their soles at least SOLE_CLEARANCE = 1 cm apart, except a parallel pair,
+which keeps its lateral spacing: side by side at step width the soles are
+w - foot_width apart (6.5 mm at any height with GAIT.md's 0.10 m and 0.055 H; a wider
+figure.step_width would give more).
+Turning pairs: placed about the spot, two feet at 45 deg overlap, by a few centimetres at
+the heels when the new foot toes out (a "V", the inside foot leading) and by about 15 cm
+at the toes when it toes in (an "A", the outside foot leading). Where a pair's soles are
+nearer than 1 cm, one footprint of the pair moves along the normal n of the pair's
+bisector (the direction halfway between the two feet), away from the other, by exactly
+what brings the soles' extents along n SOLE_CLEARANCE apart (then no point of one sole
+is nearer than that to the other; for the symmetric V and A the nearest points are
+exactly that far). The footprint moved is the new one, or, when the new one is one of
+the command's final pair (fixed by its `to`), the one before it. At 45 deg a footprint
+of a V moves about 5 cm (the feet open around their heels), of an A about 15 cm (the
+heels apart, the toes 1 cm apart), one between the two about 11 cm. No step is added for
+this and no time changes: the exact-time and exact-place guarantees and the per-step
+turn limit stand. Straight walking steps never need it; a walk's arrival that turns
+into the end facing may move (its step's model length, time and speed stay; the seed
+example's arrival sits 5 cm farther along the path and 2 cm outward).
+The limits this leaves, each paid with one step:
+- a turn on the spot in one turning step would leave the start pair's standing foot and
+  the end pair's turned foot planted together, both fixed: hence two turning steps at
+  least;
+- a one-step walk ending turned: its arrival (fixed as the end pair's first foot) and the
+  standing foot (fixed as the start pair's) would overlap when the step is shorter than
+  about 0.3 m at 1.70 m: hence it turns on the spot after a square arrival.
+The swinging foot's straight ankle path between its two footprints stays outside the
+planted sole (checked in the tests, tests/core/_plan_checks.swing_violations).
 
 Beats (``steps on markers``)
 ============================
