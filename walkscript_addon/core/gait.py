@@ -62,6 +62,7 @@ TOE_OFF_TOE_PITCH = np.radians(25.0)   # toe segment's angle to the ground at to
 TOE_RELAX = 0.45                       # fraction of the swing over which the toes straighten
 TOE_ROLL_START = 0.7                   # fraction of the toe rocker after which the toes roll
 HEEL_SLAP_EASE = 0.5                   # 0: foot slaps from the strike on; 1: starts at rest
+TOE_RISE_EASE = 2.0                    # toe-rocker profile's quadratic weight (see toe_rocker_profile)
 MAX_ROCKER_RATE = 7.0                  # rad/s, peak pitch rate of the rockers
 TOE_CLEARANCE = 0.013                  # m, minimum forefoot height in mid-swing (Winter)
 SWING_LIFT = 0.035                    # m, early-swing ankle lift at a comfortable stride (x H/1.70)
@@ -101,6 +102,22 @@ def heel_rocker_profile(u):
     angular velocity."""
     u = np.clip(u, 0.0, 1.0)
     return (1.0 - u) ** 2 * (1.0 + 2.0 * HEEL_SLAP_EASE * u)
+
+
+def toe_rocker_profile(u):
+    """Heel-rise fraction over the toe rocker: 0 at heel rise, 1 at toe-off,
+    u^2 (c + (1 - c) u) with c = TOE_RISE_EASE: from rest, slow while the other foot
+    lands (the heel is only a little up at the contralateral strike) and fastest at
+    toe-off, at rate (3 - c) / T."""
+    u = np.clip(u, 0.0, 1.0)
+    return u * u * (TOE_RISE_EASE + (1.0 - TOE_RISE_EASE) * u)
+
+
+def _toe_rate_factor():
+    """Bound (>= 2) on max d(toe_rocker_profile)/du over [0, 1]."""
+    c = TOE_RISE_EASE
+    peak = c * c / (3.0 * (c - 1.0)) if c >= 1.5 else 3.0 - c
+    return max(2.0, peak)
 
 
 def smoothstep5(u):
@@ -212,7 +229,7 @@ def _rocker_amplitudes(prints: Sequence[Footprint], geo: FootGeometry):
     t_heel = np.array([f.t_land - f.t_strike for f in prints])
     t_toe = np.array([f.t_off - f.t_lift for f in prints])
     phi_s = np.minimum(HEEL_STRIKE_PITCH * scale_in, 0.5 * MAX_ROCKER_RATE * t_heel)
-    phi_o = np.minimum(TOE_OFF_PITCH * scale_out, 0.5 * MAX_ROCKER_RATE * t_toe)
+    phi_o = np.minimum(TOE_OFF_PITCH * scale_out, MAX_ROCKER_RATE * t_toe / _toe_rate_factor())
     return phi_s, phi_o, t_heel, t_toe, scale_out
 
 
@@ -232,7 +249,7 @@ def toe_rocker_pose(pos, yaw, u, phi_o, theta_o, geo: FootGeometry):
     real foot does just before toe-off. The pitch rises as -phi_o u^2 (2 - u): from rest
     (zero rate at heel rise) to its fastest at toe-off. Returns ankle, R, pitch, toe bend."""
     u = np.asarray(u, dtype=float)
-    pitch = -phi_o * u * u * (2.0 - u)
+    pitch = -phi_o * toe_rocker_profile(u)
     v = np.clip((u - TOE_ROLL_START) / (1.0 - TOE_ROLL_START), 0.0, 1.0)
     toe_pitch = -theta_o * v * v
     Ry = axis_rotation("y", yaw)

@@ -54,7 +54,8 @@ import numpy as np
 from . import gait
 from .com import com_trajectory
 from .errors import ScriptError
-from .ik import hip_positions, joint_euler_for_world, leg_ik, max_reach, required_pelvis_drop
+from .ik import (hip_positions, joint_euler_for_world, leg_ik, leg_lengths, max_reach,
+                 required_pelvis_drop)
 from .motion import Motion
 from .plan import FootprintPlan
 from .rig import Rig, axis_rotation, load_rig, matrix_to_quat
@@ -93,6 +94,14 @@ ARM_OPEN = 4.0                   # deg, hands clear of the thighs
 ELBOW_BASE = (10.0, 8.0)         # deg: standing, + per RV
 ELBOW_FORWARD = 0.7              # extra elbow flexion per degree of forward arm swing
 BREATH = (0.25, 0.25)            # deg amplitude on vl5 bend, Hz
+QUIET_RAMP = 0.3                 # s: gait amplitudes rise over this after a segment's start
+LEAD_MAX = 0.45                  # m: farthest the pelvis leads the CoM along the heading
+LEAD_CANDIDATES = 46             # leads tried per grid sample (1 cm apart)
+LEAD_TOL = 0.002                 # m: the smallest lead within this of the least drop wins
+LEAD_SPREAD = 0.15               # s: the lead is at least what is wanted this far ahead
+LEAD_SMOOTH = 0.06               # s, Gaussian sigma of the lead
+LEAD_TRAIL_KNEE = np.radians(5.0)   # the lead lets a trailing leg (heel up) bend this far
+LEAD_EDGE = 0.25                 # s: the lead fades in/out over this at a segment's ends
 
 
 def frame_times(plan: FootprintPlan, fps: float) -> np.ndarray:
@@ -130,6 +139,97 @@ def body_limit_error(plan: FootprintPlan, t: float, detail: str) -> ScriptError:
                        f"(a longer duration gives shorter, slower steps)", line, col)
 
 
+def quiet_gate(t: np.ndarray, segments, ramp: float = QUIET_RAMP) -> np.ndarray:
+    """(n,) 1 while moving, 0 while standing before a segment (a walk or standalone turn,
+    com.ComTrajectory.segments) starts: in the rest before a segment's start it fades out
+    over ``ramp`` after the previous segment's end (or is 0 from the script's start),
+    and from the segment's start it rises as a quintic smoothstep over ``ramp``. Every
+    gait amplitude is multiplied by it, so the figure stands exactly still (but for its
+    breath) until the command's start and begins to move on its first frame."""
+    t = np.asarray(t, dtype=float)
+    g = np.ones(len(t))
+    prev_end = -np.inf
+    for t0, t1 in segments:
+        gap = (t > prev_end) & (t < t0)
+        if np.isfinite(prev_end):
+            stop = min(prev_end + ramp, t0)
+            fade = gait.smoothstep5((stop - t) / max(stop - prev_end, 1e-9))
+        else:
+            fade = np.zeros(len(t))
+        g = np.where(gap, fade, g)
+        rise = (t >= t0) & (t < t0 + ramp)
+        g = np.where(rise, np.minimum(g, gait.smoothstep5((t - t0) / ramp)), g)
+        prev_end = t1
+    return g
+
+
+def standing_before_start(t: np.ndarray, segments) -> np.ndarray:
+    """(n,) bool: in the rest before a segment's start (after the previous one's end +
+    QUIET_RAMP), where the figure stands exactly still."""
+    t = np.asarray(t, dtype=float)
+    out = np.zeros(len(t), dtype=bool)
+    prev_end = -np.inf
+    for t0, t1 in segments:
+        out |= (t >= min(prev_end + QUIET_RAMP, t0)) & (t <= t0)
+        prev_end = t1
+    return out
+
+
+def _forward(heading):
+    return np.stack([np.sin(heading), np.zeros_like(heading), np.cos(heading)], axis=1)
+
+
+def _pelvis_lead(rig: Rig, root, root_R, sig: dict, t: np.ndarray, segments) -> np.ndarray:
+    """How far (n,) the pelvis leads the CoM along the heading.
+
+    The LIPM CoM (the Motion's com, unchanged) lags the leading foot at every heel
+    strike - by a few cm in steady walking, by up to half a metre at the first step from
+    standing - so a pelvis held exactly over it must crouch until the leading leg reaches
+    its heel while the trailing leg, its heel already up, folds (the late-stance knee
+    hump and the crouched first step). Wherever a heel is rolling down (heel rocker,
+    i.e. around each heel strike) the wanted lead is the smallest one (within LEAD_TOL)
+    that needs the least pelvis drop for both planted legs (the leading one with the
+    knee at MIN_KNEE, the trailing one at LEAD_TRAIL_KNEE: both nearly straight, the hip
+    between the feet), searched on a 1 cm ladder up to LEAD_MAX; elsewhere 0. The lead
+    is then at least what is wanted over the next LEAD_SPREAD s (a running max looking
+    ahead, so the pelvis is forward by the strike and falls back for toe-off),
+    Gaussian-smoothed and faded in and out over LEAD_EDGE at each segment's ends (0
+    while standing)."""
+    f = sig["feet"]
+    strike = np.flatnonzero((f["left"].state == gait.HEEL_ROCKER) |
+                            (f["right"].state == gait.HEEL_ROCKER))
+    want = np.zeros(len(t))
+    if len(strike):
+        fwd = _forward(sig["heading"][strike])
+        shifts = np.linspace(0.0, LEAD_MAX, LEAD_CANDIDATES)
+        needs = np.zeros((len(shifts), len(strike)))
+        for s, side in (("l", "left"), ("r", "right")):
+            ft = f[side]
+            hip = hip_positions(rig, root[strike], root_R[strike], s)
+            d = hip[None] + shifts[:, None, None] * fwd[None] - ft.ankle[strike][None]
+            knee = np.where(ft.state[strike] == gait.TOE_ROCKER, LEAD_TRAIL_KNEE, MIN_KNEE)
+            a, b = leg_lengths(rig, s)
+            reach2 = a * a + b * b + 2 * a * b * np.cos(knee)
+            room = np.sqrt(np.maximum(reach2[None] - d[..., 0] ** 2 - d[..., 2] ** 2, 0.0))
+            drop = np.maximum(d[..., 1] - room, 0.0)
+            needs = np.maximum(needs, np.where(ft.state[strike] != gait.SWING, drop, 0.0))
+        best = needs.min(axis=0)
+        want[strike] = shifts[np.argmax(needs <= best + LEAD_TOL, axis=0)]
+    # ahead of time: at every sample the lead is at least what is wanted over the next
+    # LEAD_SPREAD s (the pelvis is forward by the heel strike, then falls back for toe-off)
+    r = int(np.ceil(LEAD_SPREAD / float(t[1] - t[0]))) if len(t) > 1 else 0
+    if r > 0:
+        pad = np.concatenate([want, np.zeros(r)])
+        want = np.lib.stride_tricks.sliding_window_view(pad, r + 1).max(axis=1)
+    lead = gait.gaussian_smooth(t, want, LEAD_SMOOTH)
+    gate = np.zeros(len(t))
+    for t0, t1 in segments:
+        inside = (t >= t0) & (t <= t1)
+        w = gait.smoothstep5((t - t0) / LEAD_EDGE) * gait.smoothstep5((t1 - t) / LEAD_EDGE)
+        gate = np.where(inside, w, gate)
+    return lead * gate
+
+
 def _signals(plan: FootprintPlan, rig: Rig, traj, t: np.ndarray) -> dict:
     """Everything the pelvis and the limbs are driven by, at times t."""
     tc = np.minimum(t, plan.timeline.end)
@@ -137,14 +237,16 @@ def _signals(plan: FootprintPlan, rig: Rig, traj, t: np.ndarray) -> dict:
     yl, yr = feet["left"].yaw, feet["right"].yaw
     yr = yl + gait.wrap_angle(yr - yl)
     raw = 0.5 * (yl + yr)
+    quiet = quiet_gate(tc, traj.segments)
     # smoothed, but handing over to the feet's own (smooth, standing-still) heading at the
-    # script's start and end, so the body is exactly at rest and facing as planned there
+    # script's start and end and while standing before a segment, so the body is exactly
+    # at rest and facing as planned there
     edge = np.minimum(tc - plan.timeline.start, plan.timeline.end - tc)
-    w = gait.smoothstep5(edge / HEADING_EDGE)
+    w = np.minimum(gait.smoothstep5(edge / HEADING_EDGE), quiet)
     heading = w * gait.gaussian_smooth(t, raw, HEADING_SMOOTH) + (1 - w) * raw
-    return dict(com=traj.sample(tc), feet=feet, rv=gait.relative_speed(plan, tc),
+    return dict(com=traj.sample(tc), feet=feet, rv=gait.relative_speed(plan, tc) * quiet,
                 ph_l=gait.gait_phase(plan, "left", tc), ph_r=gait.gait_phase(plan, "right", tc),
-                heading=heading)
+                heading=heading, quiet=quiet)
 
 
 def _pelvis_before_drop(rig: Rig, plan: FootprintPlan, sig: dict):
@@ -156,7 +258,9 @@ def _pelvis_before_drop(rig: Rig, plan: FootprintPlan, sig: dict):
     lst = np.radians(np.minimum(PELVIS_LIST * rv, LIST_MAX)) * np.sin(two_pi * (ph_l + 0.05))
     tilt = np.radians(PELVIS_TILT) * rv * -np.cos(2 * two_pi * ph_l)
     root_R = _yaw_R(heading + rot) @ axis_rotation("x", tilt) @ axis_rotation("z", lst)
-    bob = -BOB * rv * Ht * np.cos(2 * two_pi * (ph_l - BOB_LOW_PHASE))
+    # the top of the bob (mid-stance) is the standing height, which the stance leg can
+    # reach; the bottom, in double support, is 2 x the Boulic amplitude below it
+    bob = -BOB * rv * Ht * (1.0 + np.cos(2 * two_pi * (ph_l - BOB_LOW_PHASE)))
     root = np.empty((len(rv), 3))
     root[:, 0], root[:, 2] = com[:, 0], com[:, 2]
     root[:, 1] = rig.rest_positions[0, 1] - STAND_SINK * rig.height / 1.70 + bob
@@ -212,7 +316,8 @@ def build_motion(plan: FootprintPlan, fps: float, rig: Rig | None = None, *,
     zmp = traj.zmp_at(np.minimum(times, plan.timeline.end))
 
     def ahead(dt):
-        return np.interp(np.minimum(times + dt, times[-1]), times, heading)
+        # looking ahead only once the segment has started (no anticipation while standing)
+        return np.interp(np.minimum(times + dt * sig["quiet"], times[-1]), times, heading)
 
     # --- pelvis ------------------------------------------------------------------------
     # the reach drop is found on a fixed internal grid, so the pelvis (and with it every
@@ -221,9 +326,12 @@ def build_motion(plan: FootprintPlan, fps: float, rig: Rig | None = None, *,
         int(np.ceil((times[-1] - plan.timeline.start) / PELVIS_GRID_DT)) + 1) * PELVIS_GRID_DT
     gsig = _signals(plan, rig, traj, grid)
     g_root, g_R = _pelvis_before_drop(rig, plan, gsig)
+    g_lead = _pelvis_lead(rig, g_root, g_R, gsig, grid, traj.segments)
+    g_root += g_lead[:, None] * _forward(gsig["heading"])
     g_need = _reach_need(rig, plan, g_root, g_R, gsig["feet"], grid, MIN_KNEE)
-    g_drop = _smooth_drop(grid, g_need)
+    g_drop = np.where(standing_before_start(grid, traj.segments), 0.0, _smooth_drop(grid, g_need))
     root, root_R = _pelvis_before_drop(rig, plan, sig)
+    root += np.interp(times, grid, g_lead)[:, None] * _forward(heading)
     need = _reach_need(rig, plan, root, root_R, feet, times, MIN_KNEE_FLOOR)
     root[:, 1] -= np.maximum(np.interp(times, grid, g_drop), need)
     ankles = {}
