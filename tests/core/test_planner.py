@@ -632,3 +632,16 @@ def test_turning_arrival_is_moved_only_for_the_soles(seed):
     plain = np.array([5.0, 0.0, 0.0]) - w / 2 * right_of((math.sin(h), 0.0, math.cos(h)))
     moved = np.subtract(arrival.position, plain)
     assert 0.03 < moved[0] < 0.06 and -0.03 < moved[2] < 0.0
+
+
+def test_beats_a_one_step_walk_cannot_end_turned():
+    """With beats the walking steps are what is left after the turning steps; one walking
+    step ending turned would need its turn on the spot (one more beat), so it asks for it."""
+    text = 'walk from(0,0,0) to(0.4,0,0) during 3 steps on markers("b*")\nturn.to(0,0,1)'
+    with pytest.raises(ScriptError) as info:
+        plan_of(text, markers={"b1": 1.0, "b2": 1.8})
+    assert info.value.message == ("2 beat(s) inside this walk, but walking 0.40 m with its "
+                                  "turns takes at least 3 steps on beats")
+    plan = plan_of(text, markers={"b1": 1.0, "b2": 1.8, "b3": 2.3})
+    assert plan_violations(plan) == []
+    assert [f.t_land for f in plan.footprints if f.command == 0][:-1] == [1.0, 1.8, 2.3]

@@ -174,3 +174,21 @@ def test_script_text_plans_or_raises_a_located_script_error(script_lines):
         assert 1 <= e.col <= len(rows[e.line - 1]) + 1
         return
     assert plan_violations(plan) == []
+
+
+@settings(max_examples=40, deadline=None)
+@given(distance=st.floats(0.05, 0.7), direction=angles, end_facing=angles, u=fractions,
+       first=feet, height=heights)
+def test_random_short_walk_ending_turned(distance, direction, end_facing, u, first, height):
+    """Short walks (one or two steps, the steps shorter than a foot or two) ending turned:
+    the arrival's sole clear of the standing foot's, exact end pair, feasible range honest."""
+    fig = Figure(height)
+    to = (distance * math.sin(direction), 0.0, distance * math.cos(direction))
+    d1 = wrap_angle(end_facing - math.atan2(to[0], to[2]))
+    lo, hi = feasible_duration_range(math.hypot(to[0], to[2]), fig, 0.0, d1)
+    T = inside(lo, hi, u)
+    script = Script((Walk(to=to, start=(0.0, 0.0, 0.0), timing=Timing(during=T),
+                          first_foot=first, end_facing=unit(end_facing)),))
+    plan = plan_footsteps(resolve(script, fig), fig)
+    assert plan_violations(plan) == []
+    assert swing_violations(plan) == []
