@@ -368,3 +368,106 @@ def test_property_walks_keep_every_rule(text, fps):
     assert min(c["clearance"] for c in metrics.toe_clearances(m, po)) >= 0.01
     assert np.all(metrics.within_limits(m, RIG))
     assert metrics.max_axis_speed(m).max() <= MAX_AXIS_SPEED
+
+
+# ------------------------------------------------------------------ gait shape (GAIT.md)
+
+@pytest.mark.parametrize("name", ["seed", "end180"])
+def test_stance_knee_rises_smoothly_into_toe_off_no_late_stance_hump(name):
+    """Clinical knee: ~5 deg at 40 %, rising to ~40 at toe-off, peak 60-70 near 70-75 %.
+    A pelvis held exactly over the lagging LIPM CoM bent the stance knee to ~46 deg
+    around the other foot's heel strike (45-55 %), dipped to ~33 at toe-off and peaked
+    at only ~56 in swing; the hip showed a matching bump instead of extending."""
+    m, cycles = _steady(name)
+    for c in cycles:
+        s = "l" if c.foot == "left" else "r"
+        knee = metrics.axis_curve(m, f"{s}_knee_flex", c)     # 101 samples, 1 % apart
+        hip = metrics.axis_curve(m, f"{s}_hip_flex", c)
+        ankle = metrics.axis_curve(m, f"{s}_ankle_flex", c)
+        to = int(round(100 * c.stance_fraction))
+        assert knee[30:46].max() < 20, (c, knee[30:46])               # mid-stance
+        assert 25 <= knee[to] <= 50, (c, knee[to])                   # toe-off
+        assert 55 <= knee[to:].max() <= 70, (c, knee[to:].max())     # swing peak
+        # no hump: from mid-stance on the knee never bends more than it will at toe-off
+        assert knee[40:to].max() <= knee[to] + 1e-9, (c, knee[40:to + 1])
+        # the hip extends without a bump from loading to the other foot's heel strike
+        assert np.diff(hip[10:51]).max() < 0.3, (c, hip[10:51])
+        # late-stance dorsiflexion within reach of the norm (~10 deg; was ~22)
+        assert ankle[:to].min() > -20, (c, ankle[:to].min())
+
+
+# ------------------------------------------------------------------ gait initiation
+
+BRISK_START = "wait 1\nwalk from(0,0,0) to(3,0,0) during3.0\n"
+
+
+def test_first_step_from_standing_is_not_a_crouch():
+    """The LIPM CoM lags the first landing foot by ~0.5 m on a brisk short walk; the
+    pelvis leads it (the Motion's com stays the pendulum's), so the first heel strike
+    is not a deep crouch (before: 128 mm below standing, 222 mm by the second strike)."""
+    m, _ = motion_of(BRISK_START, 30.0)
+    plan = m.plan
+    y = m.root_position[:, 1]
+    walk = [c for c in plan.timeline.commands if c.kind == "walk"][0]
+    moving = sorted((f for f in plan.footprints if f.t_strike > walk.start + 1e-6),
+                    key=lambda f: f.t_strike)
+    first, second = moving[0], moving[1]
+    i = int(np.argmin(np.abs(m.times - first.t_strike)))
+    assert first.position[0] - m.com[i, 0] > 0.4               # the CoM does lag
+    assert m.root_position[i, 0] - m.com[i, 0] > 0.1            # the pelvis leads it
+    assert y[0] - y[i] < 0.06
+    sel = (m.times >= walk.start) & (m.times <= second.t_strike)
+    assert y[0] - y[sel].min() < 0.10
+    assert np.all(metrics.within_limits(m, RIG))
+
+
+@pytest.mark.parametrize("name", ["seed", BRISK_START, "multi"])
+def test_motion_com_stays_the_pendulum_com(name):
+    """The pelvis lead changes the body, not the CoM/ZMP contract of com.py."""
+    from walkscript_addon.core.com import com_trajectory
+    m, _ = motion_of(name, 30.0)
+    traj = com_trajectory(m.plan)
+    tc = np.minimum(m.times, m.plan.timeline.end)
+    assert np.allclose(m.com, traj.sample(tc), atol=1e-12)
+    assert np.allclose(m.zmp, traj.zmp_at(tc), atol=1e-12)
+
+
+@pytest.mark.parametrize("name", [BRISK_START, "multi", "wait 1\nturn.to(1,0,0) during2.0\n"])
+def test_stands_exactly_still_until_the_command_starts(name):
+    """Before a walk or turn starts the figure stands still (root and all angles
+    constant to 1e-6) but for its breath - the thorax bend follows the stated breathing
+    model and the head's nod compensates it - and it moves from the start's next frame
+    (a walk synced to a strip starts on the strip's first frame)."""
+    from walkscript_addon.core import motion_builder as mb
+    from walkscript_addon.core.com import com_trajectory
+    m, _ = motion_of(name, 30.0)
+    segs = com_trajectory(m.plan).segments
+    # the rest before each segment: from the script's start, or QUIET_RAMP after the
+    # previous segment's end (the walk settling), to the segment's start
+    still = np.zeros(len(m.times), dtype=bool)
+    prev_end = -np.inf
+    for t0, t1 in segs:
+        still |= (m.times >= min(prev_end + mb.QUIET_RAMP, t0)) & (m.times <= t0)
+        prev_end = t1
+    breath_axes = [m.axis_names.index("vl5_bend"), m.axis_names.index("skullbase_nod")]
+    others = [j for j in range(len(m.axis_names)) if j not in breath_axes]
+    breath = np.radians(mb.BREATH[0]) * np.sin(2 * np.pi * mb.BREATH[1] * (m.times - m.times[0]))
+    idx = np.flatnonzero(still)
+    blocks = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)
+    starts = [t0 for t0, _ in segs if t0 > m.times[0] + 1e-9]
+    assert starts and sum(len(b) > 10 for b in blocks) >= len(starts)
+    for b in blocks:
+        if len(b) < 2:
+            continue
+        assert np.abs(m.root_position[b] - m.root_position[b[0]]).max() < 1e-6
+        assert np.abs(m.root_rotation[b] - m.root_rotation[b[0]]).max() < 1e-6
+        assert np.abs(m.angles[b][:, others] - m.angles[b[0], others]).max() < 1e-6
+        bend = m.angles[b, breath_axes[0]]
+        assert np.allclose(bend - bend[0], breath[b] - breath[b[0]], atol=1e-6)
+        nod = m.angles[b, breath_axes[1]]
+        assert np.abs(nod - nod[0]).max() <= 2 * np.radians(mb.BREATH[0]) + 1e-9
+    for t0 in starts:
+        k = int(np.searchsorted(m.times, t0 - 1e-9))       # the start's frame
+        assert k + 1 < len(m.times) and m.times[k] <= t0 + 1e-9
+        moved = np.abs(m.root_position[k + 1] - m.root_position[k]).max()
+        assert moved > 1e-5                                # it moves on the next frame
