@@ -645,3 +645,17 @@ def test_beats_a_one_step_walk_cannot_end_turned():
     plan = plan_of(text, markers={"b1": 1.0, "b2": 1.8, "b3": 2.3})
     assert plan_violations(plan) == []
     assert [f.t_land for f in plan.footprints if f.command == 0][:-1] == [1.0, 1.8, 2.3]
+
+
+def test_closing_swing_passes_a_turned_arrival():
+    """A slow short walk ending 45 deg turned: the arrival toes in across the closing foot's
+    way; the footprint it leaves steps out so the straight ankle path misses that sole."""
+    text = "walk from(0,0,0) to(1.2,0,0) during 5.5\nturn.to(1,0,1)"
+    plan = plan_of(text)
+    assert plan_violations(plan) == [] and swing_violations(plan) == []
+    trailing = plan.footprints[-3]
+    w = plan.figure.step_width
+    assert trailing.foot == "left" and trailing.position[2] < -w / 2 - 0.05   # stepped out
+    arrival = plan.footprints[-2]        # its model step ends on `to`: progress unchanged
+    length = arrival.speed * (arrival.t_land - trailing.t_land)
+    assert trailing.position[0] == pytest.approx(1.2 - length, abs=1e-9)

@@ -140,8 +140,13 @@ The limits this leaves, each paid with one step:
 - a one-step walk ending turned: its arrival (fixed as the end pair's first foot) and the
   standing foot (fixed as the start pair's) would overlap when the step is shorter than
   about 0.3 m at 1.70 m: hence it turns on the spot after a square arrival.
-The swinging foot's straight ankle path between its two footprints stays outside the
-planted sole (checked in the tests, tests/core/_plan_checks.swing_violations).
+Swing paths: the swinging foot's straight ankle path between its two footprints stays
+outside the sole planted meanwhile (tests/core/_plan_checks.swing_violations). Turns on
+the spot meet this as placed; the one case that did not is the closing step past an
+arrival that carries a turn toward the closing foot (a fast or slow walk ending turned
+up to 45 deg): there the footprint the closing foot leaves moves outward by the least
+that keeps the path SOLE_CLEARANCE off the arrival's sole (about 9 cm for a 1.2 m walk in
+5.5 s ending 45 deg turned).
 
 Beats (``steps on markers``)
 ============================
@@ -830,3 +835,56 @@ def _clear_soles(pos: np.ndarray, heading: np.ndarray, side: np.ndarray, before:
         elif i == N - 2 and i >= 1:     # footprint i is final: move the one before
             pos[i - 1, 0] -= need * nx
             pos[i - 1, 2] -= need * nz
+    if N >= 3:
+        _clear_closing_swing(pos, heading, side, figure)
+
+
+def _clear_closing_swing(pos: np.ndarray, heading: np.ndarray, side: np.ndarray,
+                         figure: Figure) -> None:
+    """The closing foot swings from footprint N-3 to N-1 past N-2, which may be turned
+    (an arrival carrying the end turn): if the straight ankle path would cross that sole,
+    footprint N-3 moves outward (along its own side) by the least that keeps the path
+    SOLE_CLEARANCE off the sole."""
+    N = len(heading)
+    ex, ez = float(pos[-1, 0]), float(pos[-1, 2])
+    sx, sz = float(pos[-3, 0]), float(pos[-3, 2])
+    sole = _sole(float(pos[-2, 0]), float(pos[-2, 2]), float(heading[-2]), figure)
+    if not _segment_enters(sx, sz, ex, ez, sole):
+        return
+    h = float(heading[N - 3])
+    sg = float(side[N - 3])
+    ux, uz = -sg * math.cos(h), sg * math.sin(h)          # outward for footprint N-3
+    # the sole grown by SOLE_CLEARANCE all round: the path must miss it
+    hx, hz = math.sin(float(heading[-2])), math.cos(float(heading[-2]))
+    rx, rz = -hz, hx
+    c = SOLE_CLEARANCE
+    grown = [(x + c * (a * hx + b * rx), z + c * (a * hz + b * rz))
+             for (x, z), (a, b) in zip(sole, ((-1, -1), (1, -1), (1, 1), (-1, 1)))]
+
+    def crosses(t):
+        return _segment_enters(sx + t * ux, sz + t * uz, ex, ez, grown)
+
+    lo, hi = 0.0, 0.01
+    while crosses(hi):          # the smallest outward move that clears, to 0.1 mm
+        lo, hi = hi, hi + 0.01
+        if hi > figure.foot_length:
+            return              # (not met in the tests; the path stays as it is)
+    while hi - lo > 1e-4:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if crosses(mid) else (lo, mid)
+    pos[N - 3, 0] += hi * ux
+    pos[N - 3, 2] += hi * uz
+
+
+def _segment_enters(ax: float, az: float, bx: float, bz: float, poly) -> bool:
+    """Does the segment a-b pass through the convex polygon (corner list)? Tested on the
+    segment's normal and the polygon's own axes (separating axes)."""
+    axes = [(az - bz, bx - ax)]
+    for k in (1, 2):
+        axes.append((poly[k - 1][1] - poly[k][1], poly[k][0] - poly[k - 1][0]))
+    for nx, nz in axes:
+        seg = (nx * ax + nz * az, nx * bx + nz * bz)
+        pp = [nx * u + nz * v for u, v in poly]
+        if max(seg) <= min(pp) or max(pp) <= min(seg):
+            return False
+    return True
