@@ -8,6 +8,9 @@
 3. ``joint_angles.png`` hip, knee and ankle flexion over one steady gait cycle against
    the GAIT.md references (Boulic's control points and the clinical norms); needs the
    motion builder.
+4. ``first_steps.png`` a side view of the body (forward kinematics, stick figure) from
+   the first walk's start through its first three heel strikes, with the pelvis height
+   below standing and the pelvis's lead over the CoM; needs the motion builder.
 
     python scripts/plots.py                       # the seed example
     python scripts/plots.py --text "walk to(3,0,0) during 4"  [--height 1.7] [--fps 30]
@@ -255,6 +258,78 @@ def plot_joint_angles(gen, path: str, title: str) -> str:
 
 
 # ---------------------------------------------------------------------------------------
+# 4. side view of the first steps
+# ---------------------------------------------------------------------------------------
+
+CHAINS = [("l", ["l_hip", "l_knee", "l_talocrural"]), ("r", ["r_hip", "r_knee", "r_talocrural"]),
+          ("c", ["humanoid_root", "vl5", "vc7", "skullbase"]),
+          ("l", ["vc7", "l_shoulder", "l_elbow", "l_radiocarpal"]),
+          ("r", ["vc7", "r_shoulder", "r_elbow", "r_radiocarpal"])]
+
+
+def plot_first_steps(gen, path: str, title: str, steps: int = 3, every: float = 0.1) -> str:
+    from walkscript_addon.core import metrics
+    motion, plan = gen.motion, gen.plan
+    walks = [c for c in plan.timeline.commands if c.kind == "walk"]
+    if not walks:
+        return "no walk command"
+    w = walks[0]
+    moving = sorted((f for f in plan.footprints if w.start + 1e-6 < f.t_strike <= w.end),
+                    key=lambda f: f.t_strike)
+    if not moving:
+        return "the walk takes no step"
+    t_end = moving[min(steps, len(moving)) - 1].t_strike + 0.15
+    po = metrics.pose(motion)
+    rig = po.rig
+    t = motion.times
+    sel = np.flatnonzero((t >= w.start - 0.3) & (t <= t_end))
+    k0 = sel[0]
+    d = np.array(moving[0].direction, dtype=float)
+    d = d / np.linalg.norm(d)
+    o = motion.com[k0]
+
+    def along(p):
+        return (p[..., 0] - o[0]) * d[0] + (p[..., 2] - o[2]) * d[2]
+
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(13, 8), gridspec_kw=dict(height_ratios=[3, 1]))
+    col = {"l": COLOURS["left"], "r": COLOURS["right"], "c": "0.25"}
+    shown = sel[::max(1, int(round(every * motion.fps)))]
+    for n, k in enumerate(shown):
+        a = 0.25 + 0.75 * n / max(len(shown) - 1, 1)
+        for side, chain in CHAINS:
+            P = np.array([po.joint(j)[k] for j in chain])
+            ax.plot(along(P), P[:, 1], color=col[side], lw=1.2, alpha=a)
+        for foot, s in (("left", "l"), ("right", "r")):
+            sp = po.sole[foot]
+            P = np.array([po.joint(f"{s}_talocrural")[k], sp["heel"][k], sp["ball"][k],
+                          sp["toe"][k], po.joint(f"{s}_talocrural")[k]])
+            ax.plot(along(P), P[:, 1], color=col[s], lw=1.0, alpha=a)
+        ax.plot(along(motion.com[k]), motion.com[k, 1], "k.", ms=3, alpha=a)
+    for f in moving[:steps]:
+        ax.axvline(along(np.array(f.position)), color=col[f.foot[0]], ls=":", lw=0.8)
+    ax.set_aspect("equal")
+    ax.set_ylim(-0.05, plan.figure.height * 1.02)
+    ax.set_ylabel("height (m)")
+    ax.set_title(f"{title}\nside view every {every:.2f} s from 0.3 s before the start to the "
+                 f"{min(steps, len(moving))}rd heel strike (later = darker; dots: the LIPM CoM; "
+                 f"dotted: footprints)")
+    y = motion.root_position[:, 1]
+    lead = along(motion.root_position) - along(motion.com)
+    ax2.plot(t[sel], 1000 * (y[k0] - y[sel]), color="0.2", label="pelvis below standing (mm)")
+    ax2.plot(t[sel], 1000 * lead[sel], color="#dd6b20", label="pelvis ahead of the CoM (mm)")
+    for f in moving[:steps]:
+        ax2.axvline(f.t_strike, color=col[f.foot[0]], ls=":", lw=0.8)
+    ax2.axvline(w.start, color="k", lw=0.8)
+    ax2.set_xlabel("time (s); black line: the walk's start; dotted: heel strikes")
+    ax2.legend(fontsize=8, loc="upper left")
+    ax2.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return ""
+
+
+# ---------------------------------------------------------------------------------------
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -294,6 +369,12 @@ def main(argv=None) -> int:
         why = plot_joint_angles(gen, p, f"joint angles: {first}")
         if why:
             print(f"joint angles: {why}", file=sys.stderr)
+        else:
+            written.append(p)
+        p = os.path.join(args.out, f"{pre}first_steps.png")
+        why = plot_first_steps(gen, p, f"first steps: {first}")
+        if why:
+            print(f"first steps: {why}", file=sys.stderr)
         else:
             written.append(p)
     for p in written:

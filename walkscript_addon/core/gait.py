@@ -14,7 +14,8 @@ A foot is, at every instant, in one of four states (plan.py's contact times):
 - flat         [t_land, t_lift]: ankle straight above the footprint point at ankle
   height, sole on the ground, toes straight;
 - toe rocker   [t_lift, t_off]: the heel rises, the foot rolls about the ball (which
-  is the toe joint, on the sole line) as pitch = -phi_o u^2 (2 - u) with the toes flat
+  is the toe joint, on the sole line) as pitch = -phi_o u^2 (c + (1 - c) u)
+  (``toe_rocker_profile``, c = ``TOE_RISE_EASE`` = 2: u^2 (2 - u)) with the toes flat
   on the ground (toe bend = -pitch), so ball and toe tip stay put; over the last
   ``1 - TOE_ROLL_START`` of it the toes themselves roll up about the toe tip (the tip
   stays put, the ball rises), as a real foot does just before toe-off;
@@ -246,8 +247,8 @@ def toe_rocker_pose(pos, yaw, u, phi_o, theta_o, geo: FootGeometry):
     """The toe rocker at fraction u of [t_lift, t_off]: pitch -phi_o u^2 about the ball
     (toes flat on the ground) until TOE_ROLL_START, then the toes themselves roll about
     the toe tip (toe segment pitch -theta_o v^2, v the fraction of that last part), as a
-    real foot does just before toe-off. The pitch rises as -phi_o u^2 (2 - u): from rest
-    (zero rate at heel rise) to its fastest at toe-off. Returns ankle, R, pitch, toe bend."""
+    real foot does just before toe-off. The pitch rises as -phi_o toe_rocker_profile(u):
+    from rest (zero rate at heel rise). Returns ankle, R, pitch, toe bend."""
     u = np.asarray(u, dtype=float)
     pitch = -phi_o * toe_rocker_profile(u)
     v = np.clip((u - TOE_ROLL_START) / (1.0 - TOE_ROLL_START), 0.0, 1.0)

@@ -8,10 +8,18 @@ Pipeline (all vectorised over frames):
 3. Feet: ``gait.foot_tracks`` (planted on each footprint through its contact window,
    heel and toe rockers, smooth swings with toe clearance).
 4. Pelvis (humanoid_root):
-   - horizontal position = the CoM's (the CoM sits at the waist, offset 0);
+   - horizontal position = the CoM's plus a *lead* along the heading (``_pelvis_lead``):
+     the LIPM CoM lags the leading foot at every heel strike (a few cm in steady
+     walking, up to half a metre at the first step from standing); a pelvis held over
+     it had to crouch until the leading leg reached its heel while the trailing leg,
+     heel already up, folded - a stance-knee hump of ~46 deg around the other foot's
+     strike and a crouched first step. Around each heel strike the pelvis leads by what
+     puts the hip between the feet with both legs nearly straight, then falls back for
+     toe-off. The Motion's com and zmp stay the pendulum's (com.py's contract);
    - heading = the mean of both feet's headings, smoothed (sigma ``HEADING_SMOOTH``);
    - Boulic et al. (1990) at the true relative speed RV (gait.relative_speed):
-     vertical bob of amplitude 0.015 RV Ht twice per cycle (lowest in double support),
+     vertical bob of amplitude 0.015 RV Ht twice per cycle (lowest in double support;
+     its top, at mid-stance, is the standing height, which the stance leg can reach),
      pelvic rotation 4 RV deg once per cycle (the swing side's hip forward), list
      (the swing side drops) and a small forward tilt twice per cycle, around the
      standing height (``STAND_SINK`` below the rest pose, knees just unlocked);
@@ -35,7 +43,12 @@ Pipeline (all vectorised over frames):
      against the pelvic list; solved exactly for vl5's three axes;
    - head: level, looking along the heading ``HEAD_LEAD`` s ahead (solved for skullbase);
    - standing still: all amplitudes scale with RV, so waits and the ends are a quiet
-     stance (slightly bent knees, arms hanging, a faint breath in the chest).
+     stance (slightly bent knees, arms hanging, a faint breath in the chest). Before a
+     segment (a walk or standalone turn, com.ComTrajectory.segments) starts, RV, the
+     heading's smoothing and look-ahead and the reach drop are gated off
+     (``quiet_gate``, ``standing_before_start``): root and every angle are exactly
+     constant but for the breath (vl5 bend, the head's nod compensating) until the
+     command's start, and the figure moves from the next frame.
 7. Every angle is checked against its limits. A walk the body cannot perform (a planted
    foot beyond the leg's reach, an axis pushed past its limits - in practice only the
    briskest walks near the planner's Froude limit, where the pelvis must crouch deeply)
@@ -101,6 +114,7 @@ LEAD_TOL = 0.002                 # m: the smallest lead within this of the least
 LEAD_SPREAD = 0.15               # s: the lead is at least what is wanted this far ahead
 LEAD_SMOOTH = 0.06               # s, Gaussian sigma of the lead
 LEAD_TRAIL_KNEE = np.radians(5.0)   # the lead lets a trailing leg (heel up) bend this far
+LEAD_PAST_MID = 0.05             # m: the pelvis leads at most this far past the ankles' midpoint
 LEAD_EDGE = 0.25                 # s: the lead fades in/out over this at a segment's ends
 
 
@@ -214,7 +228,11 @@ def _pelvis_lead(rig: Rig, root, root_R, sig: dict, t: np.ndarray, segments) -> 
             drop = np.maximum(d[..., 1] - room, 0.0)
             needs = np.maximum(needs, np.where(ft.state[strike] != gait.SWING, drop, 0.0))
         best = needs.min(axis=0)
-        want[strike] = shifts[np.argmax(needs <= best + LEAD_TOL, axis=0)]
+        # at most LEAD_PAST_MID ahead of the midpoint between the two ankles (the
+        # trailing ankle is raised by its heel rise, so the balance lies a little ahead)
+        mid = 0.5 * (f["left"].ankle[strike] + f["right"].ankle[strike])
+        cap = np.maximum(np.sum((mid - sig["com"][strike]) * fwd, axis=1) + LEAD_PAST_MID, 0.0)
+        want[strike] = np.minimum(shifts[np.argmax(needs <= best + LEAD_TOL, axis=0)], cap)
     # ahead of time: at every sample the lead is at least what is wanted over the next
     # LEAD_SPREAD s (the pelvis is forward by the heel strike, then falls back for toe-off)
     r = int(np.ceil(LEAD_SPREAD / float(t[1] - t[0]))) if len(t) > 1 else 0
