@@ -152,3 +152,15 @@ def test_toe_rocker_keeps_the_toe_tip_on_the_ground():
     early = u <= gait.TOE_ROLL_START
     assert np.allclose(ball[early], axis_rotation("y", 0.4) @ (geo.ball + lift), atol=1e-9)
     assert pitch[-1] == pytest.approx(-np.radians(60))
+
+
+def test_toe_rocker_profile_rises_from_rest_to_one_within_its_rate_bound():
+    u = np.linspace(0.0, 1.0, 2001)
+    p = gait.toe_rocker_profile(u)
+    assert p[0] == 0.0 and abs(p[-1] - 1.0) < 1e-12
+    assert np.all(np.diff(p) >= -1e-15)                    # the heel only rises
+    rate = np.gradient(p, u)
+    assert abs(rate[0]) < 1e-2                             # from rest at heel rise
+    assert rate.max() <= gait._toe_rate_factor() + 1e-6    # the cap on phi_o holds
+    # slow while the other foot lands: less than half up at 55 % of the rocker
+    assert gait.toe_rocker_profile(0.55) < 0.5

@@ -14,8 +14,9 @@ Pipeline (all vectorised over frames):
      it had to crouch until the leading leg reached its heel while the trailing leg,
      heel already up, folded - a stance-knee hump of ~46 deg around the other foot's
      strike and a crouched first step. Around each heel strike the pelvis leads by what
-     puts the hip between the feet with both legs nearly straight, then falls back for
-     toe-off. The Motion's com and zmp stay the pendulum's (com.py's contract);
+     puts the hip between the feet with both legs nearly straight (at most
+     ``LEAD_PAST_MID`` past the ankles' midpoint), then falls back for toe-off. The
+     Motion's com and zmp stay the pendulum's (com.py's contract);
    - heading = the mean of both feet's headings, smoothed (sigma ``HEADING_SMOOTH``);
    - Boulic et al. (1990) at the true relative speed RV (gait.relative_speed):
      vertical bob of amplitude 0.015 RV Ht twice per cycle (lowest in double support;
@@ -204,7 +205,8 @@ def _pelvis_lead(rig: Rig, root, root_R, sig: dict, t: np.ndarray, segments) -> 
     i.e. around each heel strike) the wanted lead is the smallest one (within LEAD_TOL)
     that needs the least pelvis drop for both planted legs (the leading one with the
     knee at MIN_KNEE, the trailing one at LEAD_TRAIL_KNEE: both nearly straight, the hip
-    between the feet), searched on a 1 cm ladder up to LEAD_MAX; elsewhere 0. The lead
+    between the feet), searched on a 1 cm ladder up to LEAD_MAX and at most LEAD_PAST_MID
+    past the midpoint of the two ankles; elsewhere 0. The lead
     is then at least what is wanted over the next LEAD_SPREAD s (a running max looking
     ahead, so the pelvis is forward by the strike and falls back for toe-off),
     Gaussian-smoothed and faded in and out over LEAD_EDGE at each segment's ends (0
