@@ -19,13 +19,12 @@ import argparse
 import cProfile
 import io
 import pstats
-import statistics
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from _bench import median_ms  # noqa: E402  (scripts/ is on sys.path)
 from walkscript_addon.core.com import com_trajectory  # noqa: E402
 from walkscript_addon.core.figure import Figure  # noqa: E402
 from walkscript_addon.core.planner import plan_footsteps  # noqa: E402
@@ -36,16 +35,6 @@ CASES = [
     ("60 s walk", "walk from(0,0,0) to(70,0,0) during 60\n", 100.0),
     ("600 s walk", "walk from(0,0,0) to(700,0,0) during 600\n", 1000.0),
 ]
-
-
-def median_ms(fn, repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times) * 1e3
 
 
 def _builder():

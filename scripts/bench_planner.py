@@ -9,13 +9,12 @@ Prints the median of N timed repeats (after a warm-up) for planning a 10 m / 10 
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from _bench import median_ms  # noqa: E402  (scripts/ is on sys.path)
 from walkscript_addon.core.figure import Figure  # noqa: E402
 from walkscript_addon.core.planner import plan_footsteps  # noqa: E402
 from walkscript_addon.core.script import parse  # noqa: E402
@@ -25,16 +24,6 @@ CASES = [
     ("10 m / 10 s", "walk from(-5,0,0) to(5,0,0) during10.0 rightfirst\nturn.to(0,0,1)\n", 1.0),
     ("500 m / 600 s", "walk from(0,0,0) to(500,0,0) during 600\n", 20.0),
 ]
-
-
-def median_ms(fn, repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times) * 1e3
 
 
 def main(argv=None) -> int:
