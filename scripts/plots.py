@@ -365,18 +365,14 @@ def main(argv=None) -> int:
     except Exception as exc:          # the motion builder is not there or refused this walk
         print(f"joint angles: no motion ({type(exc).__name__}: {exc})", file=sys.stderr)
     else:
-        p = os.path.join(args.out, f"{pre}joint_angles.png")
-        why = plot_joint_angles(gen, p, f"joint angles: {first}")
-        if why:
-            print(f"joint angles: {why}", file=sys.stderr)
-        else:
-            written.append(p)
-        p = os.path.join(args.out, f"{pre}first_steps.png")
-        why = plot_first_steps(gen, p, f"first steps: {first}")
-        if why:
-            print(f"first steps: {why}", file=sys.stderr)
-        else:
-            written.append(p)
+        for stem, plot, label in (("joint_angles", plot_joint_angles, "joint angles"),
+                                  ("first_steps", plot_first_steps, "first steps")):
+            p = os.path.join(args.out, f"{pre}{stem}.png")
+            why = plot(gen, p, f"{label}: {first}")    # "" when drawn, else why not
+            if why:
+                print(f"{label}: {why}", file=sys.stderr)
+            else:
+                written.append(p)
     for p in written:
         print(p)
     return 0
