@@ -25,16 +25,18 @@ from __future__ import annotations
 import fnmatch
 import json
 from dataclasses import dataclass
-from typing import Dict, List, Optional, Sequence, Tuple, Union
+from typing import Dict, List, Optional, Tuple, Union
 
 import bpy
 from bpy.app.handlers import persistent
 
 from ..core.errors import ScriptError
-from ..core.script import Anchor, BeatSteps, Script, Turn, Wait, Walk, parse
+from ..core.script import Anchor, BeatSteps, Script, parse
+from ..core.timeline import anchor_text
+# INPUTS_KEY, SCHEDULE_KEY: the JSON custom properties the generate worker stores on the
+# armature (the generation inputs, the per-command schedule); sync.* names for the tests
+from .character import INPUTS_KEY, SCHEDULE_KEY, characters  # noqa: F401
 
-INPUTS_KEY = "walkscript_inputs"     # JSON custom property the generate worker stores on the armature
-SCHEDULE_KEY = "walkscript_schedule"  # JSON per-command schedule it stores beside it
 LIVE_SYNC_PROP = "walkscript_live_sync"  # BoolProperty on bpy.types.Scene (registered by sync_ui)
 
 # Two anchor values are the same when they agree to this many seconds. Values are computed
@@ -146,19 +148,6 @@ class AnchorRef:
     edge: str = "time"
 
 
-def _anchor_text(clause: str, a: Anchor) -> str:
-    """How the anchor reads in the script (the same text the core's Timeline records)."""
-    from ..core.timeline import fmt_time
-    body = f'{a.kind}("{a.name}")'
-    if a.kind == "strip" and ((clause == "at" and a.edge == "end")
-                              or (clause == "until" and a.edge == "start")):
-        body += f".{a.edge}"
-    text = f"{clause} {body}"
-    if a.offset:
-        text += f" {'+' if a.offset > 0 else '-'} {fmt_time(abs(a.offset))}"
-    return text
-
-
 def _loc(obj) -> Tuple[int, int]:
     loc = getattr(obj, "loc", None)
     if loc is None:
@@ -178,23 +167,13 @@ def script_references(script: Script) -> List[AnchorRef]:
                 if isinstance(value, Anchor):
                     line, col = _loc(value)
                     refs.append(AnchorRef(i, line or cmd_line, clause, value.kind, value.name,
-                                          _anchor_text(clause, value), col, value.edge))
+                                          anchor_text(clause, value), col, value.edge))
         beats = getattr(cmd, "beats", None)
         if isinstance(beats, BeatSteps):
             line, col = _loc(beats)
             refs.append(AnchorRef(i, line or cmd_line, "steps", "beats", beats.pattern,
                                   f'steps on markers("{beats.pattern}")', col, "pattern"))
     return refs
-
-
-def command_kind(cmd) -> str:
-    if isinstance(cmd, Walk):
-        return "walk"
-    if isinstance(cmd, Turn):
-        return "turn"
-    if isinstance(cmd, Wait):
-        return "wait"
-    return type(cmd).__name__.lower()
 
 
 AnchorValue = Union[None, float, Tuple[float, float], Tuple[float, ...]]
@@ -299,7 +278,6 @@ def _stored_markers(inputs: dict) -> Dict[str, float]:
 
 def generated_characters(scene) -> List[bpy.types.Object]:
     """Generated armatures in ``scene`` (the ones carrying generation inputs), by name."""
-    from .character import characters
     return characters(scene)
 
 

@@ -131,7 +131,9 @@ def _known(names, what: str) -> str:
     return f"known {what}s: " + ", ".join(f'"{n}"' for n in names)
 
 
-def _anchor_text(clause: str, a: Anchor) -> str:
+def anchor_text(clause: str, a: Anchor) -> str:
+    """How anchor ``a`` after ``clause`` reads in the script, e.g. 'until strip("s").start'
+    (the text TimedCommand.anchors records; the Blender sync panel shows the same)."""
     if a.kind == "strip" and a.edge == "end" and clause == "at":
         body = f'strip("{a.name}").end'
     elif a.kind == "strip" and a.edge == "start" and clause == "until":
@@ -184,7 +186,7 @@ class _Resolver:
     def instant(self, value, clause: str, clause_loc: Optional[Loc],
                 anchors: List[str]) -> float:
         if isinstance(value, Anchor):
-            anchors.append(_anchor_text(clause, value))
+            anchors.append(anchor_text(clause, value))
             t, _ = self.anchor_times(value, clause_loc)
         else:
             t = _check_finite(value, f"time after '{clause}'", loc_of(clause_loc))
@@ -216,7 +218,7 @@ def _span(cmd: Command, kind: str, prev_end: float, prev_line: Optional[int],
             raise ScriptError(f'\'during strip("{tm.during.name}")\' fixes both the start and '
                               f"the end; it cannot be combined with 'at' or 'until'",
                               *loc_of(tm.loc_during, cmd.loc))
-        anchors.append(_anchor_text("during", tm.during))
+        anchors.append(anchor_text("during", tm.during))
         start, end = res.anchor_times(tm.during, tm.loc_during)
         if start < 0.0:
             raise ScriptError(f'strip "{tm.during.name}" starts at {fmt_time(start)} s, before '
