@@ -10,8 +10,8 @@ bash scripts/setup_env.sh
 if [ -f scripts/setup_web.sh ]; then bash scripts/setup_web.sh; fi
 targets=("$@")
 [ ${#targets[@]} -gt 0 ] || targets=(tests)
-echo "== core tests on numpy 2 =="
-.venv/np2/bin/python -m pytest -q -p no:cacheprovider tests/core
+echo "== bpy-free core tests (and the core writers) on numpy 2 =="
+.venv/np2/bin/python -m pytest -q -p no:cacheprovider tests/core tests/exports/test_writers.py
 echo "== all tests on bpy 5.0.1 / numpy 1.26 =="
 .venv/bpy50/bin/python -m pytest -q -p no:cacheprovider "${targets[@]}"
 if [ "${WALKSCRIPT_BPY:-}" = "4.5" ]; then
