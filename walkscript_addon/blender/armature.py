@@ -231,8 +231,19 @@ def _materials(owner: str) -> Dict[str, bpy.types.Material]:
         mat = character.tag(bpy.data.materials.new(f"{owner}.{side}"), owner, "material")
         mat.diffuse_color = rgba
         mat.roughness = 0.6
+        _set_surface_colour(mat, rgba)
         mats[side] = mat
     return mats
+
+
+def _set_surface_colour(mat, rgba) -> None:
+    """Give the Principled BSDF the same colour, so renderers and glTF (which read the
+    node tree, not the viewport colour) show the figure's sides too."""
+    if mat.node_tree is None:          # Blender 4.5: a new material has no nodes yet
+        mat.use_nodes = True
+    bsdf = next(n for n in mat.node_tree.nodes if n.type == 'BSDF_PRINCIPLED')
+    bsdf.inputs["Base Color"].default_value = rgba
+    bsdf.inputs["Roughness"].default_value = 0.6
 
 
 def build_segments(owner: str, rig, arm_obj, collection) -> List[bpy.types.Object]:
