@@ -86,8 +86,6 @@ def set_scene_fps(scene, fps: float):
 
 
 def run(args) -> int:
-    if ROOT not in sys.path:
-        sys.path.insert(0, ROOT)
     import bpy
     from walkscript_addon.core.errors import ScriptError
     from walkscript_addon.core.plan import plan_to_json
@@ -177,12 +175,15 @@ def main(argv=None) -> int:
         args = parser.parse_args(script_args(argv))
     except SystemExit as exc:          # argparse already printed usage + message
         return 1 if exc.code else 0
+    if ROOT not in sys.path:
+        sys.path.insert(0, ROOT)
+    from walkscript_addon.core.hanim import ExportError
     try:
         return run(args)
     except BatchError as err:
         print(f"walkscript_batch: {err}", file=sys.stderr)
         return 1
-    except (ValueError, OSError) as err:   # bad input the core or the OS refused
+    except (ValueError, OSError, ExportError) as err:   # bad input refused, with its reason
         print(f"walkscript_batch: {err}", file=sys.stderr)
         return 1
     except Exception as err:  # noqa: BLE001 - the batch's contract: a message, exit 1
