@@ -115,12 +115,5 @@ class WALKSCRIPT_OT_reset_defaults(bpy.types.Operator):
 
 classes = (WALKSCRIPT_OT_generate_walk, WALKSCRIPT_OT_new_seed_text, WALKSCRIPT_OT_reset_defaults)
 
-
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+# registers in order, unregisters in reverse
+register, unregister = bpy.utils.register_classes_factory(classes)

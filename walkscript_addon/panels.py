@@ -60,12 +60,5 @@ class WALKSCRIPT_PT_schedule(bpy.types.Panel):
 
 classes = (WALKSCRIPT_PT_main, WALKSCRIPT_PT_schedule)
 
-
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+# registers in order, unregisters in reverse
+register, unregister = bpy.utils.register_classes_factory(classes)
