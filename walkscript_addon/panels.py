@@ -1,19 +1,23 @@
 """The WalkScript tab of the 3D viewport's sidebar.
 
 ``PARENT_PANEL`` is the bl_idname other modules use as ``bl_parent_id`` to add their own
-sub-panels (the timeline sync panel does).
+sub-panels (the timeline sync panel does), with ``SidebarPanel`` for the placement.
 """
 import bpy
 
 PARENT_PANEL = "WALKSCRIPT_PT_main"
 
 
-class WALKSCRIPT_PT_main(bpy.types.Panel):
-    bl_idname = PARENT_PANEL
-    bl_label = "WalkScript"
+class SidebarPanel:
+    """Mixin: where every WalkScript panel sits (the 3D viewport's sidebar, its tab)."""
     bl_space_type = 'VIEW_3D'
     bl_region_type = 'UI'
     bl_category = "WalkScript"
+
+
+class WALKSCRIPT_PT_main(SidebarPanel, bpy.types.Panel):
+    bl_idname = PARENT_PANEL
+    bl_label = "WalkScript"
 
     def draw(self, context):
         layout = self.layout
@@ -31,12 +35,9 @@ class WALKSCRIPT_PT_main(bpy.types.Panel):
         layout.operator("walkscript.reset_defaults", emboss=False, icon='LOOP_BACK')
 
 
-class WALKSCRIPT_PT_schedule(bpy.types.Panel):
+class WALKSCRIPT_PT_schedule(SidebarPanel, bpy.types.Panel):
     bl_idname = "WALKSCRIPT_PT_schedule"
     bl_label = "Schedule"
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
-    bl_category = "WalkScript"
     bl_parent_id = PARENT_PANEL
 
     def draw(self, context):

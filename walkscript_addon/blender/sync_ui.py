@@ -14,7 +14,7 @@ from bpy.props import BoolProperty, StringProperty
 from ..core.errors import ScriptError
 from . import sync
 
-from ..panels import PARENT_PANEL     # the WalkScript sidebar panel
+from ..panels import PARENT_PANEL, SidebarPanel     # the WalkScript sidebar panel
 
 
 def _character(context, name: str = ""):
@@ -108,12 +108,9 @@ def _live_sync_update(self, context):
         sync.live_sync_check(self)
 
 
-class WALKSCRIPT_PT_sync(bpy.types.Panel):
+class WALKSCRIPT_PT_sync(SidebarPanel, bpy.types.Panel):
     bl_label = "Timeline Sync"
     bl_idname = "WALKSCRIPT_PT_sync"
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
-    bl_category = "WalkScript"
     bl_parent_id = PARENT_PANEL
 
     def draw(self, context):
