@@ -93,20 +93,16 @@ def remove(owner: str) -> int:
     """Delete character ``owner``'s generated datablocks. Returns how many went."""
     colls = owned(owner, "collections")
     coll_set = set(c.name for c in colls)
-    # user objects placed inside a generated collection move to that collection's parent
+    # user objects and collections placed inside a generated collection move to that
+    # collection's parent
     for coll in colls:
-        for obj in list(coll.objects):
-            if obj.get(OWNER_KEY) != owner:
-                parent = _parent_collection(coll, coll_set)
-                if parent is not None and parent.objects.get(obj.name) is None:
-                    parent.objects.link(obj)
-                coll.objects.unlink(obj)
-        for child in list(coll.children):
-            if child.get(OWNER_KEY) != owner:
-                parent = _parent_collection(coll, coll_set)
-                if parent is not None and parent.children.get(child.name) is None:
-                    parent.children.link(child)
-                coll.children.unlink(child)
+        for members in ("objects", "children"):
+            for item in list(getattr(coll, members)):
+                if item.get(OWNER_KEY) != owner:
+                    parent = _parent_collection(coll, coll_set)
+                    if parent is not None and getattr(parent, members).get(item.name) is None:
+                        getattr(parent, members).link(item)
+                    getattr(coll, members).unlink(item)
     n = 0
     objs = owned(owner, "objects")
     if objs:
