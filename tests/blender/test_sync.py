@@ -163,6 +163,16 @@ def _footfalls(plan):
     return np.array([f.t_land for f in walk_footprints(plan)])
 
 
+def _narration_walk_under_live_sync(mods, scene, tmp_path):
+    """A 3 s narration strip at frame 48, the walk that fills it, then Live Sync on.
+    Returns (the strip, the walk's footfall times, the regeneration count so far)."""
+    strip = add_sound(scene, tmp_path, "narration", 3.0, 48)
+    assert generate(scene, NARRATION) == {'FINISHED'}
+    before = _footfalls(plan_of(mods, armature(mods, scene)))
+    scene.walkscript_live_sync = True
+    return strip, before, mods["sync"].stats["regenerations"]
+
+
 def test_moving_the_strip_and_resyncing_shifts_every_footfall_by_half_a_second(
         mods, scene, tmp_path):
     sync = mods["sync"]
@@ -286,11 +296,7 @@ def test_live_sync_follows_a_moved_strip_and_does_nothing_otherwise(mods, scene,
 def test_live_sync_also_catches_a_move_on_frame_change(mods, scene, tmp_path):
     """An edit that tags no depsgraph update is caught when the frame changes."""
     sync = mods["sync"]
-    strip = add_sound(scene, tmp_path, "narration", 3.0, 48)
-    assert generate(scene, NARRATION) == {'FINISHED'}
-    before = _footfalls(plan_of(mods, armature(mods, scene)))
-    scene.walkscript_live_sync = True
-    n = sync.stats["regenerations"]
+    strip, before, n = _narration_walk_under_live_sync(mods, scene, tmp_path)
     dg_handlers = bpy.app.handlers.depsgraph_update_post
     dg_handlers.remove(sync._on_depsgraph_update_post)      # only the frame handler is left
     try:
@@ -615,11 +621,7 @@ def test_live_sync_with_the_ui_defers_the_regeneration_to_a_timer(mods, scene, t
     timer regenerates. (The bpy module runs no event loop, so the test runs the timer's
     function itself, as the main loop would.)"""
     sync = mods["sync"]
-    strip = add_sound(scene, tmp_path, "narration", 3.0, 48)
-    assert generate(scene, NARRATION) == {'FINISHED'}
-    before = _footfalls(plan_of(mods, armature(mods, scene)))
-    scene.walkscript_live_sync = True
-    n = sync.stats["regenerations"]
+    strip, before, n = _narration_walk_under_live_sync(mods, scene, tmp_path)
     sync.DEFER = True
     try:
         bpy.context.view_layer.update()
