@@ -1,11 +1,18 @@
-"""A contact sheet of a generated walk: several frames rendered with Workbench, tiled
-into one PNG.
+"""A contact sheet of a generated walk, rendered with Workbench and tiled into one PNG.
 
-A temporary orthographic camera frames the whole walk (figure and footprints) from the
-front, above; a temporary ground plane gives the footprints something to sit on. Each
-frame is stamped with its frame number and time. The tiles are combined with numpy
-through bpy.data.images (no imaging library needed). Everything temporary is removed
-and every render setting touched is restored afterwards.
+Layout (first row on top):
+  * an overview row: a high three-quarter orthographic view of every footprint, the
+    figure drawn at each sheet frame (a strobe: earlier frames fainter, the last one
+    solid), looking across the walk's main direction so a long walk fills the row;
+  * then one tile per sheet frame, ``columns`` to a row: a follow camera at a fixed
+    offset from the figure at that frame (three-quarter view from its front-right, a
+    little above), so the figure fills about ``fill`` of the tile height and the
+    footprints around it are seen on the ground.
+Each tile is stamped with the character, frame number and time. The tiles are combined
+with numpy through bpy.data.images (no imaging library). Everything temporary (cameras,
+ground plane and its material, images, hidden flags) is removed or restored afterwards
+and every render/shading setting touched is put back, so the scene the user saves
+afterwards is the scene they had.
 """
 from __future__ import annotations
 
@@ -18,9 +25,12 @@ from typing import Sequence
 
 import bpy
 import numpy as np
-from mathutils import Euler, Matrix, Vector
+from mathutils import Vector
 
 from .space import scene_fps, to_blender
+
+ROOT_BONE, LEFT_HIP, RIGHT_HIP = "humanoid_root", "l_hip", "r_hip"
+GROUND_MARGIN = 40.0     # the ground plane reaches this many figure heights past the walk
 
 
 def sheet_frames(result, count: int = 6) -> list:
@@ -29,27 +39,78 @@ def sheet_frames(result, count: int = 6) -> list:
     return sorted({int(round(f)) for f in np.linspace(start, end, count)})
 
 
-def _bounds(result, height: float) -> np.ndarray:
-    """Corners (8, 3) of a box around the walk in Blender coordinates."""
+def figure_meshes(arm) -> list:
+    """The figure's rigid segment meshes (the armature's mesh children; the footprint
+    empties, also its children, are not meshes)."""
+    return [c for c in arm.children if c.type == 'MESH']
+
+
+def figure_pose(arm):
+    """(pelvis point (3,), facing direction (3,), horizontal unit) of the evaluated
+    armature at the current frame, Blender coordinates. The facing is the horizontal
+    perpendicular to the hip line (left hip - right hip), pointing forward."""
+    mw = arm.matrix_world
+    bones = arm.pose.bones
+    root = np.array(mw @ bones[ROOT_BONE].head)
+    lateral = np.array(mw @ bones[LEFT_HIP].head) - np.array(mw @ bones[RIGHT_HIP].head)
+    lateral[2] = 0.0
+    n = float(np.linalg.norm(lateral))
+    if n < 1e-9:
+        raise ValueError(f"{arm.name}: the hips coincide; no facing direction")
+    lateral /= n
+    forward = np.cross(lateral, [0.0, 0.0, 1.0])   # figure's left x up = forward
+    return root, forward
+
+
+def _look_at(eye, target) -> "Matrix":
+    d = Vector(tuple(np.asarray(target, dtype=float) - np.asarray(eye, dtype=float)))
+    m = d.to_track_quat('-Z', 'Y').to_matrix().to_4x4()
+    m.translation = Vector(tuple(eye))
+    return m
+
+
+def follow_camera(root, forward, height: float, *, elevation: float, azimuth: float,
+                  fill: float, vfov: float):
+    """World matrix of a perspective camera (vertical field ``vfov`` radians) looking
+    at the figure from ``azimuth`` degrees to its right of straight ahead and
+    ``elevation`` degrees above, at the distance where a figure of ``height`` spans
+    ``fill`` of the frame height."""
+    up = np.array([0.0, 0.0, 1.0])
+    right = np.cross(forward, up)
+    az, el = math.radians(azimuth), math.radians(elevation)
+    direction = math.cos(el) * (math.cos(az) * forward + math.sin(az) * right) + math.sin(el) * up
+    dist = height / fill / (2.0 * math.tan(vfov / 2.0))
+    target = np.array([root[0], root[1], 0.47 * height])
+    return _look_at(target + dist * direction, target), dist
+
+
+def _walk_points(result) -> np.ndarray:
     plan = result.generated.plan
-    pts = to_blender(np.array([fp.position for fp in plan.footprints], dtype=float))
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    pad = 0.35 * height
-    lo = lo - [pad, pad, 0.0]
-    hi = hi + [pad, pad, 0.0]
-    hi[2] = 1.12 * height
-    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
-                     for z in (lo[2], hi[2])])
+    return to_blender(np.array([fp.position for fp in plan.footprints], dtype=float))
 
 
-def _camera_matrix(corners: np.ndarray, elevation: float, azimuth: float):
+def overview_camera(result, height: float, elevation: float):
+    """(world matrix, points (n, 3) to frame, distance) of an orthographic camera looking down at
+    ``elevation`` degrees across the footprints' main direction, from the side nearer
+    the front view (-Y)."""
+    pts = _walk_points(result)
+    xy = pts[:, :2] - pts[:, :2].mean(axis=0)
+    axis = np.array([1.0, 0.0])
+    if len(xy) > 1 and np.ptp(xy, axis=0).max() > 1e-3:
+        _, _, vt = np.linalg.svd(xy, full_matrices=False)
+        axis = vt[0]
+    side = np.array([axis[1], -axis[0]])          # perpendicular; pick the -Y side
+    if side[1] > 0 or (abs(side[1]) < 1e-9 and side[0] > 0):
+        side = -side
+    pad = 0.45 * height
+    ring = np.array([[dx, dy, z] for dx in (-pad, pad) for dy in (-pad, pad)
+                     for z in (0.0, 1.05 * height)])
+    corners = (pts[:, None, :] + ring[None, :, :]).reshape(-1, 3)
     centre = corners.mean(axis=0)
-    rot = Euler((math.radians(90.0 - elevation), 0.0, math.radians(azimuth)), 'XYZ').to_matrix()
-    back = np.array(rot @ Vector((0.0, 0.0, 1.0)))
-    dist = 4.0 * float(np.ptp(corners, axis=0).max()) + 5.0
-    m = rot.to_4x4()
-    m.translation = Vector(centre + back * dist)
-    return m, dist
+    el = math.radians(elevation)
+    direction = np.array([math.cos(el) * side[0], math.cos(el) * side[1], math.sin(el)])
+    dist = 2.0 * float(np.ptp(corners, axis=0).max()) + 5.0
+    return _look_at(centre + dist * direction, centre), corners, dist
 
 
 @dataclass(frozen=True)
@@ -57,22 +118,50 @@ class Sheet:
     filepath: str
     frames: tuple
     columns: int
-    rows: int
-    tile_size: tuple      # (width, height) of one rendered frame
+    rows: int             # rows of frame tiles (the overview row comes on top of them)
+    tile_size: tuple      # (width, height) of one frame tile
     gap: int              # pixels between tiles and around them
     size: tuple           # (width, height) of the whole sheet
+    overview_size: tuple = (0, 0)   # (width, height) of the overview row
+
+
+def _load_pixels(path, w, h, images):
+    img = bpy.data.images.load(path)
+    images.append(img)
+    px = np.empty(w * h * 4, dtype=np.float32)
+    img.pixels.foreach_get(px)
+    return px.reshape(h, w, 4)             # rows bottom-up, as Blender stores them
 
 
 def render_contact_sheet(context, result, filepath: str, *, frames: Sequence[int] = None,
-                         columns: int = 2, tile_width: int = 720, elevation: float = 40.0,
-                         azimuth: float = 8.0) -> Sheet:
-    """Render ``frames`` (default: 6 spread over the walk) and tile them, first frame
-    top-left. Each tile's height follows the walk's framed aspect (within limits)."""
+                         columns: int = 3, tile_width: int = 480, tile_height: int = 400,
+                         elevation: float = 18.0, azimuth: float = 40.0, fill: float = 0.66,
+                         overview_elevation: float = 55.0) -> Sheet:
+    """Render the overview and one follow tile per frame of ``frames`` (default: 6
+    spread over the walk) and tile them; see the module docstring."""
+    if columns < 1 or tile_width < 16 or tile_height < 16:
+        raise ValueError(f"contact sheet: columns >= 1 and tiles >= 16 px, not {columns} "
+                         f"columns of {tile_width}x{tile_height}")
+    if not 0.1 <= fill <= 0.95:
+        raise ValueError(f"contact sheet: fill must be within 0.1..0.95, not {fill}")
     scene = context.scene
     frames = list(frames) if frames else sheet_frames(result)
     height = result.generated.plan.figure.height
-    corners = _bounds(result, height)
-    cam_mat, dist = _camera_matrix(corners, elevation, azimuth)
+    arm = result.armature
+    meshes = figure_meshes(arm)
+    gap = 4
+    w, h = int(tile_width), int(tile_height)
+    ov_w = columns * w + (columns - 1) * gap
+
+    ov_mat, corners, ov_dist = overview_camera(result, height, overview_elevation)
+    inv = np.array(ov_mat.inverted())
+    local = corners @ inv[:3, :3].T + inv[:3, 3]
+    span_x, span_y = float(np.ptp(local[:, 0])), float(np.ptp(local[:, 1]))
+    # centre the view on the framed points' extent (not their mean)
+    mid = 0.5 * (local.min(axis=0) + local.max(axis=0))
+    ov_mat.translation = ov_mat @ Vector((float(mid[0]), float(mid[1]), 0.0))
+    ov_h = int(round(min(max(ov_w * span_y / span_x, h), 2 * h) / 2.0)) * 2
+    ov_scale = 1.06 * max(span_x, span_y * ov_w / ov_h)
 
     render, shading = scene.render, scene.display.shading
     saved = dict(engine=render.engine, res_x=render.resolution_x, res_y=render.resolution_y,
@@ -86,6 +175,7 @@ def render_contact_sheet(context, result, filepath: str, *, frames: Sequence[int
     stamp_flags = [p.identifier for p in render.bl_rna.properties
                    if p.identifier.startswith("use_stamp_") and p.type == 'BOOLEAN']
     saved_flags = {f: getattr(render, f) for f in stamp_flags}
+    saved_hidden = [(m, m.hide_render) for m in meshes]
     tmpdir = tempfile.mkdtemp(prefix="walkscript_sheet_")
     cam_data = bpy.data.cameras.new("walkscript.preview")
     cam = bpy.data.objects.new("walkscript.preview", cam_data)
@@ -96,20 +186,9 @@ def render_contact_sheet(context, result, filepath: str, *, frames: Sequence[int
     had_render_result = "Render Result" in bpy.data.images
     try:
         scene.collection.objects.link(cam)
-        cam.matrix_world = cam_mat
-        cam_data.type = 'ORTHO'
-        cam_data.clip_end = 4 * dist
-        inv = np.array(cam_mat.inverted())
-        local = corners @ inv[:3, :3].T + inv[:3, 3]
-        span_x, span_y = np.ptp(local[:, 0]), np.ptp(local[:, 1])
-        tile_h = int(round(min(max(tile_width * span_y / span_x, 0.3 * tile_width),
-                               0.75 * tile_width) / 2.0)) * 2
-        tile_size = (int(tile_width), tile_h)
-        aspect = tile_size[0] / tile_size[1]
-        cam_data.ortho_scale = 1.08 * max(span_x, span_y * aspect)
-        # ground: a plane a little larger than the walk, 1 mm below the soles' plane
+        # ground: a wide plane 1 mm below the soles' plane (the follow views see far)
         lo, hi = corners.min(axis=0), corners.max(axis=0)
-        g = 2.0 * float(np.ptp(corners, axis=0).max()) + 10.0 * height
+        g = float(np.ptp(corners, axis=0).max()) + GROUND_MARGIN * height
         ground_mesh.from_pydata([(lo[0] - g, lo[1] - g, -0.001), (hi[0] + g, lo[1] - g, -0.001),
                                  (hi[0] + g, hi[1] + g, -0.001), (lo[0] - g, hi[1] + g, -0.001)],
                                 [], [(0, 1, 2, 3)])
@@ -119,42 +198,79 @@ def render_contact_sheet(context, result, filepath: str, *, frames: Sequence[int
 
         scene.camera = cam
         render.engine = 'BLENDER_WORKBENCH'
-        render.resolution_x, render.resolution_y = tile_size
         render.resolution_percentage = 100
         render.image_settings.file_format = 'PNG'
         render.film_transparent = False
         shading.light = 'STUDIO'
         shading.color_type = 'MATERIAL'
-        shading.show_shadows = True
         shading.show_cavity = False
         for f in stamp_flags:
             setattr(render, f, False)
-        render.use_stamp = True
         render.use_stamp_note = True
         fps = scene_fps(scene)
-        paths = []
+        name = arm.name
+
+        def shoot(tag):
+            render.filepath = os.path.join(tmpdir, f"{tag}.png")
+            bpy.ops.render.render(write_still=True)
+            return render.filepath
+
+        # follow tiles
+        render.resolution_x, render.resolution_y = w, h
+        cam_data.type = 'PERSP'
+        cam_data.sensor_fit = 'VERTICAL'
+        vfov = math.radians(30.0)
+        cam_data.angle_y = vfov
+        cam_data.clip_start = 0.05
+        cam_data.clip_end = 1000.0
+        # no shadows: Workbench's shadow light makes long streaks across a close ground
+        shading.show_shadows = False
+        render.use_stamp = True
+        tiles = []
         for k, frame in enumerate(frames):
             scene.frame_set(frame)
+            root, forward = figure_pose(arm)
+            cam.matrix_world, _ = follow_camera(root, forward, height, elevation=elevation,
+                                                azimuth=azimuth, fill=fill, vfov=vfov)
             t = (frame - scene.frame_start) / fps
-            render.stamp_note_text = f"{result.armature.name}  frame {frame}  t = {t:.2f} s"
-            render.filepath = os.path.join(tmpdir, f"tile_{k:02d}.png")
-            bpy.ops.render.render(write_still=True)
-            paths.append(render.filepath)
+            render.stamp_note_text = f"{name}  frame {frame}  t = {t:.2f} s"
+            tiles.append(_load_pixels(shoot(f"tile_{k:02d}"), w, h, images))
 
-        w, h = tile_size
-        rows = math.ceil(len(paths) / columns)
-        gap = 4
-        W, H = columns * w + (columns + 1) * gap, rows * h + (rows + 1) * gap
+        # overview: the footprints without the figure, then the figure at each frame
+        # laid over it (pixels that differ from the empty view), earlier ones fainter
+        render.resolution_x, render.resolution_y = ov_w, ov_h
+        cam_data.type = 'ORTHO'
+        cam_data.sensor_fit = 'AUTO'
+        cam_data.ortho_scale = ov_scale
+        cam_data.clip_end = 4.0 * ov_dist
+        cam.matrix_world = ov_mat
+        for m in meshes:
+            m.hide_render = True
+        scene.frame_set(frames[-1])
+        render.stamp_note_text = (f"{name}  overview: {len(result.generated.plan.footprints)} "
+                                  f"footprints, figure at frames {', '.join(map(str, frames))}"
+                                  f" (earlier fainter)")
+        overview = _load_pixels(shoot("overview"), ov_w, ov_h, images).copy()
+        empty_view = overview.copy()
+        for m, _ in saved_hidden:
+            m.hide_render = False
+        n = len(frames)
+        for k, frame in enumerate(frames):
+            scene.frame_set(frame)
+            px = _load_pixels(shoot(f"ghost_{k:02d}"), ov_w, ov_h, images)
+            mask = np.abs(px[..., :3] - empty_view[..., :3]).max(axis=-1) > 0.03
+            alpha = 1.0 if k == n - 1 else 0.35 + 0.45 * k / max(n - 1, 1)
+            overview[mask, :3] = (1 - alpha) * overview[mask, :3] + alpha * px[mask, :3]
+
+        rows = math.ceil(n / columns)
+        W = columns * w + (columns + 1) * gap
+        H = ov_h + rows * h + (rows + 2) * gap
         sheet = np.ones((H, W, 4), dtype=np.float32)
         sheet[..., :3] = 0.15
-        for k, path in enumerate(paths):
-            img = bpy.data.images.load(path)
-            images.append(img)
-            px = np.empty(w * h * 4, dtype=np.float32)
-            img.pixels.foreach_get(px)
-            px = px.reshape(h, w, 4)            # rows bottom-up, as Blender stores them
+        sheet[H - gap - ov_h:H - gap, gap:gap + ov_w] = overview      # top row
+        for k, px in enumerate(tiles):
             r, c = divmod(k, columns)
-            y0 = H - (r + 1) * (h + gap)        # first tile top-left
+            y0 = H - gap - ov_h - (r + 1) * (h + gap)    # Blender rows run bottom-up
             x0 = gap + c * (w + gap)
             sheet[y0:y0 + h, x0:x0 + w] = px
         out = bpy.data.images.new("walkscript.contact_sheet", W, H, alpha=False)
@@ -164,13 +280,15 @@ def render_contact_sheet(context, result, filepath: str, *, frames: Sequence[int
         out.file_format = 'PNG'
         os.makedirs(os.path.dirname(os.path.abspath(filepath)) or ".", exist_ok=True)
         out.save()
-        return Sheet(os.path.abspath(filepath), tuple(frames), columns, rows, tile_size, gap,
-                     (W, H))
+        return Sheet(os.path.abspath(filepath), tuple(frames), columns, rows, (w, h), gap,
+                     (W, H), (ov_w, ov_h))
     finally:
         for img in images:
             bpy.data.images.remove(img)
         if not had_render_result and "Render Result" in bpy.data.images:
             bpy.data.images.remove(bpy.data.images["Render Result"])
+        for m, hidden in saved_hidden:
+            m.hide_render = hidden
         bpy.data.objects.remove(cam)
         bpy.data.cameras.remove(cam_data)
         bpy.data.objects.remove(ground)
