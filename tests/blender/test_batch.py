@@ -108,6 +108,40 @@ def _png_size(path):
     return struct.unpack(">II", head[16:24])
 
 
+def _sheet_pixels(path):
+    import numpy as np
+    img = bpy.data.images.load(str(path))
+    try:
+        W, H = img.size
+        px = np.empty(W * H * 4, dtype=np.float32)
+        img.pixels.foreach_get(px)
+        return px.reshape(H, W, 4)[..., :3]     # Blender rows run bottom-up
+    finally:
+        bpy.data.images.remove(img)
+
+
+def _layout(px, n, cols, tw, th, gap=4):
+    """(overview, [frame tiles]) cut out of a sheet: the overview row on top, then the
+    frame tiles, first frame top-left."""
+    H, W = px.shape[:2]
+    rows = -(-n // cols)
+    ov_h = H - rows * th - (rows + 2) * gap
+    overview = px[H - gap - ov_h:H - gap, gap:W - gap]
+    tiles = []
+    for k in range(n):
+        r, c = divmod(k, cols)
+        y0 = H - gap - ov_h - (r + 1) * (th + gap)
+        x0 = gap + c * (tw + gap)
+        tiles.append(px[y0:y0 + th, x0:x0 + tw])
+    return overview, tiles
+
+
+def _blue_orange(tile):
+    blue = (tile[..., 2] > tile[..., 0] + 0.15).sum()
+    orange = (tile[..., 0] > tile[..., 2] + 0.25).sum()
+    return blue, orange
+
+
 def test_preview_contact_sheet(tmp_path):
     import re
     import numpy as np
@@ -121,29 +155,84 @@ def test_preview_contact_sheet(tmp_path):
     W, H, frames, rows, cols, tw, th = m.groups()
     W, H, rows, cols, tw, th = map(int, (W, H, rows, cols, tw, th))
     frames = [int(f) for f in frames.split(",")]
-    assert frames == [1, 21, 41, 61] and rows * cols >= 4
-    assert _png_size(png) == (W, H) == (cols * tw + (cols + 1) * 4, rows * th + (rows + 1) * 4)
-    img = bpy.data.images.load(str(png))
+    assert frames == [1, 21, 41, 61] and rows * cols >= 4 > (rows - 1) * cols
+    assert _png_size(png) == (W, H)
+    assert W == cols * tw + (cols + 1) * 4
+    ov_h = H - rows * th - (rows + 2) * 4        # the overview row on top
+    assert th <= ov_h <= 2 * th, ov_h
+    overview, tiles = _layout(_sheet_pixels(png), len(frames), cols, tw, th)
+    for tile in [overview, *tiles]:
+        assert tile.std() > 0.02           # something drawn in every tile
+        blue, orange = _blue_orange(tile)
+        assert blue > 50 and orange > 50, (blue, orange)   # left and right visible
+    # the figure moves: consecutive tiles differ
+    for a, b in zip(tiles, tiles[1:]):
+        assert np.abs(a - b).max() > 0.2
+
+
+def _datablock_counts():
+    return {k: len(getattr(bpy.data, k)) for k in
+            ("objects", "meshes", "cameras", "materials", "images", "collections",
+             "lights", "worlds", "actions")}
+
+
+def test_preview_follow_tiles_frame_the_figure(tmp_path, ws):
+    """Each frame tile frames the figure: the pixels the figure covers (a render with
+    its meshes hidden differs there) span well over 30 % of the tile height, inside
+    the tile, with its left (blue) and right (orange) limbs; the overview shows it too.
+    The scene comes back as it was: datablock counts, render settings, hide flags."""
+    import importlib
+    import numpy as np
+    from conftest import read_example
+    gen = importlib.import_module(f"{ws.__name__}.blender.generate")
+    preview = importlib.import_module(f"{ws.__name__}.blender.preview")
+    scene = bpy.context.scene
+    result = gen.generate_walk(bpy.context, read_example("stroll.walk"))
+    frames = [scene.frame_start, 140, 300]
+    before = _datablock_counts()
+    render = scene.render
+    settings = (render.engine, render.resolution_x, render.resolution_y, render.filepath,
+                render.use_stamp, scene.camera, scene.frame_current,
+                scene.display.shading.show_shadows)
+    meshes = preview.figure_meshes(result.armature)
+    assert len(meshes) > 10
+    shown = preview.render_contact_sheet(bpy.context, result, str(tmp_path / "a.png"),
+                                         frames=frames, columns=3, tile_width=320,
+                                         tile_height=240)
+    for m in meshes:
+        m.hide_render = True
     try:
-        px = np.empty(W * H * 4, dtype=np.float32)
-        img.pixels.foreach_get(px)
-        px = px.reshape(H, W, 4)[..., :3]
-        tiles = []
-        for k in range(len(frames)):
-            r, c = divmod(k, cols)
-            y0 = H - (r + 1) * (th + 4)         # Blender rows run bottom-up
-            x0 = 4 + c * (tw + 4)
-            tiles.append(px[y0:y0 + th, x0:x0 + tw])
-        for tile in tiles:
-            assert tile.std() > 0.02           # something drawn in every tile
-            blue = (tile[..., 2] > tile[..., 0] + 0.15).sum()
-            orange = (tile[..., 0] > tile[..., 2] + 0.25).sum()
-            assert blue > 50 and orange > 50, (blue, orange)   # left and right visible
-        # the figure moves: consecutive tiles differ
-        for a, b in zip(tiles, tiles[1:]):
-            assert np.abs(a - b).max() > 0.2
+        hidden = preview.render_contact_sheet(bpy.context, result, str(tmp_path / "b.png"),
+                                              frames=frames, columns=3, tile_width=320,
+                                              tile_height=240)
+        assert all(m.hide_render for m in meshes)     # the user's flags are kept
     finally:
-        bpy.data.images.remove(img)
+        for m in meshes:
+            m.hide_render = False
+    assert _datablock_counts() == before
+    assert (render.engine, render.resolution_x, render.resolution_y, render.filepath,
+            render.use_stamp, scene.camera, scene.frame_current,
+            scene.display.shading.show_shadows) == settings
+    assert shown.size == hidden.size and shown.tile_size == (320, 240)
+    assert shown.overview_size[0] == 3 * 320 + 2 * 4
+    ov_a, tiles_a = _layout(_sheet_pixels(shown.filepath), 3, 3, 320, 240)
+    ov_b, tiles_b = _layout(_sheet_pixels(hidden.filepath), 3, 3, 320, 240)
+    for a, b in zip(tiles_a, tiles_b):
+        figure = np.abs(a - b).max(axis=-1) > 0.05
+        rows = np.nonzero(figure.any(axis=1))[0]
+        cols = np.nonzero(figure.any(axis=0))[0]
+        span = (rows.max() - rows.min() + 1) / a.shape[0]
+        assert 0.45 < span < 0.9, span            # designed for about 2/3
+        assert rows.min() > 0 and rows.max() < a.shape[0] - 1     # not cut off
+        assert cols.min() > 0 and cols.max() < a.shape[1] - 1
+        centre = 0.5 * (cols.min() + cols.max()) / a.shape[1]
+        assert 0.3 < centre < 0.7, centre
+        blue, orange = _blue_orange(a[figure])
+        assert blue > 100 and orange > 100, (blue, orange)
+        blue, orange = _blue_orange(b)                # the footprints, without the figure
+        assert blue > 10 and orange > 10, (blue, orange)
+    ghosts = np.abs(ov_a - ov_b).max(axis=-1) > 0.05
+    assert ghosts.sum() > 500                         # the figure is in the overview
 
 
 def test_no_blend_means_an_empty_scene(tmp_path):

@@ -252,8 +252,8 @@ def render_contact_sheet(context, result, filepath: str, *, frames: Sequence[int
                                   f" (earlier fainter)")
         overview = _load_pixels(shoot("overview"), ov_w, ov_h, images).copy()
         empty_view = overview.copy()
-        for m, _ in saved_hidden:
-            m.hide_render = False
+        for m, hidden in saved_hidden:
+            m.hide_render = hidden
         n = len(frames)
         for k, frame in enumerate(frames):
             scene.frame_set(frame)
