@@ -104,6 +104,18 @@ class HAnimFigure:
     def def_name(self, joint_or_segment: str) -> str:
         return f"{self.name}_{joint_or_segment}"
 
+    def tree(self) -> Tuple[list, list]:
+        """(children, segments): per joint index, its child joints' indices and the
+        segments riding on it, for writing the nested Joint tree."""
+        J = len(self.joint_names)
+        children = [[] for _ in range(J)]
+        for j in range(1, J):
+            children[int(self.parents[j])].append(j)
+        segments = [[] for _ in range(J)]
+        for s in self.segments:
+            segments[s.joint].append(s)
+        return children, segments
+
     @property
     def clock_def(self) -> str:
         return f"{self.name}_clock"
@@ -191,7 +203,7 @@ def _segment_color(name: str) -> Tuple[float, float, float]:
         return COLOR_LEFT
     if name.startswith("r_"):
         return COLOR_RIGHT
-    if name in ("skull",):
+    if name == "skull":
         return COLOR_HEAD
     return COLOR_CENTRE
 
@@ -319,11 +331,10 @@ def hanim_world_positions(fig: HAnimFigure, frame: int | np.ndarray) -> np.ndarr
     out = np.empty((k, J, 3))
     for j in range(J):
         c = fig.centers[j]
-        tr = fig.root_translation[frame] if j == 0 else np.zeros((k, 3))
-        # this joint's Transform: x -> tr + c + R (x - c)
+        # this joint's Transform: x -> tr + c + R (x - c), tr = 0 below the root
         if j == 0:
             M[:, j] = local[:, j]
-            t[:, j] = tr + c - local[:, j] @ c
+            t[:, j] = fig.root_translation[frame] + c - local[:, j] @ c
         else:
             p = fig.parents[j]
             M[:, j] = M[:, p] @ local[:, j]
@@ -350,18 +361,17 @@ def format_rows(values: np.ndarray, fmt: str, row_sep: str = ",\n", indent: str 
 def format_flat(values: np.ndarray, fmt: str, per_line: int = 10, indent: str = "") -> str:
     """(n,) numbers -> space separated, ``per_line`` per line."""
     a = np.asarray(values, dtype=float).ravel()
-    n = len(a)
-    parts = []
-    for start in range(0, n, per_line * 1000):
-        chunk = a[start:start + per_line * 1000]
-        m = len(chunk)
-        full, rest = divmod(m, per_line)
-        line = indent + " ".join([fmt] * per_line)
-        body = "\n".join([line] * full)
-        if rest:
-            body = (body + "\n" if full else "") + indent + " ".join([fmt] * rest)
-        parts.append(body % tuple(chunk.tolist()))
-    return "\n".join(parts)
+    full, rest = divmod(len(a), per_line)
+    lines = [indent + " ".join([fmt] * per_line)] * full
+    if rest:
+        lines.append(indent + " ".join([fmt] * rest))
+    return "\n".join(lines) % tuple(a.tolist())
+
+
+def sfstring(s: str) -> str:
+    """A VRML/X3D string value: in double quotes, with backslash and quote escaped (one
+    SFString; an MFString is these separated by spaces)."""
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
 def vec(v: Sequence[float], fmt: str = "%.7g") -> str:

@@ -15,7 +15,8 @@ from __future__ import annotations
 import io
 import os
 
-from .hanim import HAnimFigure, Marker, atomic_write, build_hanim, format_flat, format_rows, vec
+from .hanim import (HAnimFigure, Marker, Segment, atomic_write, build_hanim, format_flat,
+                    format_rows, sfstring as _q, vec)
 from .motion import Motion
 from .rig import Rig
 
@@ -103,11 +104,8 @@ PROTO Humanoid [
 """
 
 
-def _q(s: str) -> str:
-    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
-
-
-def _box(m: Marker, pad: str, def_name: str | None = None) -> str:
+def _box(m: Marker | Segment, pad: str, def_name: str | None = None) -> str:
+    """A footprint, the ground or a body segment: a Transform around one Box."""
     d = f"DEF {def_name} " if def_name else ""
     return (f"{pad}{d}Transform {{ translation {vec(m.center)} rotation {vec(m.rotation)}\n"
             f"{pad}  children Shape {{ appearance Appearance {{ material Material {{ "
@@ -142,13 +140,7 @@ def vrml_text(fig: HAnimFigure) -> str:
     w("] }\n\n")
 
     # the humanoid
-    J = len(fig.joint_names)
-    children = [[] for _ in range(J)]
-    for j in range(1, J):
-        children[int(fig.parents[j])].append(j)
-    segs_of = [[] for _ in range(J)]
-    for s in fig.segments:
-        segs_of[s.joint].append(s)
+    children, segs_of = fig.tree()
 
     def joint(j: int, depth: int) -> None:
         pad = "  " * depth
@@ -159,9 +151,7 @@ def vrml_text(fig: HAnimFigure) -> str:
         w(f"{pad}  children [\n")
         for s in segs_of[j]:
             w(f"{pad}    DEF {fig.def_name(s.name)} Segment {{ name {_q(s.name)} children [\n")
-            w(f"{pad}      Transform {{ translation {vec(s.center)} rotation {vec(s.rotation)}\n")
-            w(f"{pad}        children Shape {{ appearance Appearance {{ material Material {{ "
-              f"diffuseColor {vec(s.color, '%.3g')} }} }} geometry Box {{ size {vec(s.size)} }} }} }}\n")
+            w(_box(s, pad + "      "))
             w(f"{pad}    ] }}\n")
         for c in children[j]:
             joint(c, depth + 2)

@@ -13,7 +13,8 @@ from __future__ import annotations
 import os
 import xml.etree.ElementTree as ET
 
-from .hanim import HAnimFigure, Marker, atomic_write, build_hanim, format_flat, format_rows, vec
+from .hanim import (HAnimFigure, Marker, Segment, atomic_write, build_hanim, format_flat,
+                    format_rows, sfstring, vec)
 from .motion import Motion
 from .rig import Rig
 
@@ -22,22 +23,19 @@ DOCTYPE = ('<!DOCTYPE X3D PUBLIC "ISO//Web3D//DTD X3D 4.0//EN" '
 
 
 def _mfstring(items) -> str:
-    return " ".join('"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"' for s in items)
+    return " ".join(sfstring(s) for s in items)
 
 
-def _shape(parent: ET.Element, color, size) -> None:
-    shape = ET.SubElement(parent, "Shape")
-    app = ET.SubElement(shape, "Appearance")
-    ET.SubElement(app, "Material", diffuseColor=vec(color, "%.3g"))
-    ET.SubElement(shape, "Box", size=vec(size))
-
-
-def _marker(parent: ET.Element, m: Marker, def_name: str | None = None) -> None:
+def _box(parent: ET.Element, m: Marker | Segment, def_name: str | None = None) -> None:
+    """A footprint, the ground or a body segment: a Transform around one Box."""
     attrs = {"translation": vec(m.center), "rotation": vec(m.rotation)}
     if def_name:
         attrs = {"DEF": def_name, **attrs}
     t = ET.SubElement(parent, "Transform", attrs)
-    _shape(t, m.color, m.size)
+    shape = ET.SubElement(t, "Shape")
+    app = ET.SubElement(shape, "Appearance")
+    ET.SubElement(app, "Material", diffuseColor=vec(m.color, "%.3g"))
+    ET.SubElement(shape, "Box", size=vec(m.size))
 
 
 def x3d_tree(fig: HAnimFigure) -> ET.Element:
@@ -67,17 +65,11 @@ def x3d_tree(fig: HAnimFigure) -> ET.Element:
         "orientation": vec(fig.follow_orientation), "fieldOfView": "0.785398"})
 
     ground = ET.SubElement(scene, "Group", DEF=f"{fig.name}_ground")
-    _marker(ground, fig.ground)
+    _box(ground, fig.ground)
     for m in fig.footprints:
-        _marker(ground, m, f"{fig.name}_{m.label}")
+        _box(ground, m, f"{fig.name}_{m.label}")
 
-    J = len(fig.joint_names)
-    children = [[] for _ in range(J)]
-    for j in range(1, J):
-        children[int(fig.parents[j])].append(j)
-    segs_of = [[] for _ in range(J)]
-    for s in fig.segments:
-        segs_of[s.joint].append(s)
+    children, segs_of = fig.tree()
 
     hum = ET.SubElement(scene, "HAnimHumanoid", {
         "DEF": fig.humanoid_def, "name": fig.name, "version": "2.0", "info": _mfstring(fig.info)})
@@ -89,9 +81,7 @@ def x3d_tree(fig: HAnimFigure) -> ET.Element:
             attrs["containerField"] = container
         el = ET.SubElement(parent, "HAnimJoint", attrs)
         for s in segs_of[j]:
-            seg = ET.SubElement(el, "HAnimSegment", DEF=fig.def_name(s.name), name=s.name)
-            t = ET.SubElement(seg, "Transform", translation=vec(s.center), rotation=vec(s.rotation))
-            _shape(t, s.color, s.size)
+            _box(ET.SubElement(el, "HAnimSegment", DEF=fig.def_name(s.name), name=s.name), s)
         for c in children[j]:
             joint(el, c, None)
 
