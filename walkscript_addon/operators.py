@@ -36,7 +36,7 @@ def show_error_in_text(context, text, err: ScriptError) -> bool:
     while end < len(body) and not body[end].isspace():
         end += 1
     text.cursor_set(line, character=col)
-    text.select_set(line, col, line, max(end, col))
+    text.select_set(line, col, line, end)
     editors = _text_editors(context, text)
     for space in editors:
         space.text = text
