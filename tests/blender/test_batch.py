@@ -159,7 +159,7 @@ def test_preview_contact_sheet(tmp_path):
     assert _png_size(png) == (W, H)
     assert W == cols * tw + (cols + 1) * 4
     ov_h = H - rows * th - (rows + 2) * 4        # the overview row on top
-    assert th <= ov_h <= 2 * th, ov_h
+    assert 0.6 * th - 2 <= ov_h <= 2 * th, ov_h
     overview, tiles = _layout(_sheet_pixels(png), len(frames), cols, tw, th)
     for tile in [overview, *tiles]:
         assert tile.std() > 0.02           # something drawn in every tile

@@ -160,7 +160,7 @@ def render_contact_sheet(context, result, filepath: str, *, frames: Sequence[int
     # centre the view on the framed points' extent (not their mean)
     mid = 0.5 * (local.min(axis=0) + local.max(axis=0))
     ov_mat.translation = ov_mat @ Vector((float(mid[0]), float(mid[1]), 0.0))
-    ov_h = int(round(min(max(ov_w * span_y / span_x, h), 2 * h) / 2.0)) * 2
+    ov_h = int(round(min(max(ov_w * span_y / span_x, 0.6 * h), 2 * h) / 2.0)) * 2
     ov_scale = 1.06 * max(span_x, span_y * ov_w / ov_h)
 
     render, shading = scene.render, scene.display.shading
