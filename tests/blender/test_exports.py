@@ -210,8 +210,10 @@ def test_a_failing_exporter_leaves_the_old_file_and_no_temporary(ws, scene, tmp_
 
     def broken_publish(tmp, path):
         raise OSError(28, "No space left on device")
-    monkeypatch.setattr(ex, "_publish", broken_publish)
-    for fmt in ("glb", "bvh"):
+    # every export publishes its finished temporary file through the core's atomic_path
+    monkeypatch.setattr(importlib.import_module(ws.__name__ + ".core.hanim"), "_publish",
+                        broken_publish)
+    for fmt in ("wrl", "x3d", "glb", "bvh"):
         with pytest.raises(ex.ExportError, match="No space left on device"):
             getattr(ex, f"export_{fmt}")(res.armature, tmp_path / f"walk.{fmt}")
     assert sorted(os.listdir(tmp_path)) == ["walk.glb"] and target.read_bytes() == b"previous export"

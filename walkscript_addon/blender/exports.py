@@ -26,14 +26,15 @@ import io
 import math
 import os
 import re
-import tempfile
 from contextlib import contextmanager
 from typing import Optional
 
 import bpy
 
-from ..core.hanim import ExportError
+from ..core.hanim import ExportError, atomic_path, check_target
 from ..core.rig import load_rig
+from ..core.vrml import write_vrml
+from ..core.x3d import write_x3d
 from . import character
 
 __all__ = ["ExportError", "resolve_character", "humanoid_name", "walk_frame_range",
@@ -88,32 +89,15 @@ def walk_frame_range(obj) -> tuple:
     return int(math.floor(first + 1e-6)), int(math.ceil(last - 1e-6))
 
 
-def _check_target(filepath, ext: str) -> str:
+def _check_target(filepath) -> str:
+    """The absolute path to write (Blender's '//' relative paths resolved), checked before
+    any work is done."""
     if not filepath:
         raise ExportError("no file name given")
-    path = os.path.abspath(bpy.path.abspath(os.fspath(filepath)))
-    if os.path.isdir(path):
-        raise ExportError(f"cannot write {path!r}: it is a folder")
-    folder = os.path.dirname(path)
-    if not os.path.isdir(folder):
-        raise ExportError(f"cannot write {path!r}: the folder {folder!r} does not exist")
-    if not os.access(folder, os.W_OK):
+    path = check_target(os.path.abspath(bpy.path.abspath(os.fspath(filepath))))
+    if not os.access(os.path.dirname(path), os.W_OK):
         raise ExportError(f"cannot write {path!r}: the folder is not writable")
     return path
-
-
-def _temp_name(path: str, ext: str) -> str:
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=ext,
-                               dir=os.path.dirname(path))
-    os.close(fd)
-    return tmp
-
-
-def _publish(tmp: str, path: str) -> None:
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)
-    os.replace(tmp, path)
 
 
 def _scene_of(obj):
@@ -218,50 +202,63 @@ def _export_state(scene, obj, selected, frame_range):
 
 # --------------------------------------------------------------------------- H-Anim
 
-def export_wrl(obj, filepath, *, name: Optional[str] = None, report=None) -> str:
-    """The walk as a VRML97 H-Anim 1.1 humanoid (our writer, from the core). ``name``:
-    the humanoid's name (an identifier; default the character's name made one)."""
-    from ..core.vrml import write_vrml
+def _export_hanim(write, obj, filepath, name: Optional[str], report) -> str:
     obj = resolve_character(obj)
-    path = _check_target(filepath, ".wrl")
+    path = _check_target(filepath)
     gen = _generated(obj)
     rig = load_rig(gen.plan.figure.height)
-    out = write_vrml(gen.motion, rig, path, name=name or humanoid_name(obj))
+    out = write(gen.motion, rig, path, name=name or humanoid_name(obj))
     if report is not None:
         report({'INFO'}, f"wrote {out} ({len(gen.motion.times)} keys)")
     return out
+
+
+def export_wrl(obj, filepath, *, name: Optional[str] = None, report=None) -> str:
+    """The walk as a VRML97 H-Anim 1.1 humanoid (our writer, from the core). ``name``:
+    the humanoid's name (an identifier; default the character's name made one)."""
+    return _export_hanim(write_vrml, obj, filepath, name, report)
 
 
 def export_x3d(obj, filepath, *, name: Optional[str] = None, report=None) -> str:
     """The walk as an X3D 4.0 HAnim humanoid (our writer, from the core); ``name`` as
     for export_wrl."""
-    from ..core.x3d import write_x3d
-    obj = resolve_character(obj)
-    path = _check_target(filepath, ".x3d")
-    gen = _generated(obj)
-    rig = load_rig(gen.plan.figure.height)
-    out = write_x3d(gen.motion, rig, path, name=name or humanoid_name(obj))
-    if report is not None:
-        report({'INFO'}, f"wrote {out} ({len(gen.motion.times)} keys)")
-    return out
+    return _export_hanim(write_x3d, obj, filepath, name, report)
 
 
 # --------------------------------------------------------------------------- Blender's exporters
+
+def _run_exporter(kind: str, path: str, ext: str, run) -> None:
+    """``run(tmp)`` runs Blender's ``kind`` exporter into the temporary file ``tmp`` and
+    returns the operator's result; the file is published as ``path`` only when the
+    exporter finished and wrote something (atomic_path: otherwise no file is left).
+    Its failures are ExportErrors."""
+    with atomic_path(path, ext) as tmp:
+        try:
+            res = run(tmp)
+        except ExportError:
+            raise
+        except RuntimeError as e:
+            raise ExportError(f"Blender's {kind} exporter failed: {e}") from e
+        if 'FINISHED' not in res:
+            raise ExportError(f"Blender's {kind} exporter did not finish: {res}")
+        if not os.path.isfile(tmp) or os.path.getsize(tmp) == 0:
+            raise ExportError(f"Blender's {kind} exporter wrote no file")
+
 
 def export_glb(obj, filepath, *, report=None) -> str:
     """The armature and its segment meshes as binary glTF, the walk sampled at every frame
     of its range (glTF time 0 = the walk's first frame)."""
     obj = resolve_character(obj)
-    path = _check_target(filepath, ".glb")
+    path = _check_target(filepath)
     scene = _scene_of(obj)
     first, last = walk_frame_range(obj)
     parts = [obj] + [c for c in obj.children_recursive if c.type == 'MESH']
     _ensure_addon("io_scene_gltf2", bpy.ops.export_scene.gltf)
-    tmp = _temp_name(path, ".glb")
-    try:
+
+    def run(tmp):
         with _export_state(scene, obj, parts, (first, last)), _others_hidden(scene, parts), \
                 _quiet_gltf():
-            res = bpy.ops.export_scene.gltf(**_known_options(
+            return bpy.ops.export_scene.gltf(**_known_options(
                 bpy.ops.export_scene.gltf,
                 filepath=tmp, check_existing=False, export_format='GLB',
                 use_selection=True, use_visible=False, use_renderable=False,
@@ -275,21 +272,8 @@ def export_glb(obj, filepath, *, report=None) -> str:
                 export_anim_single_armature=True, export_def_bones=False,
                 export_leaf_bone=False, export_rest_position_armature=True,
                 export_skins=False, export_morph=False))
-        if 'FINISHED' not in res:
-            raise ExportError(f"Blender's glTF exporter did not finish: {res}")
-        if not os.path.isfile(tmp) or os.path.getsize(tmp) == 0:
-            raise ExportError("Blender's glTF exporter wrote no file")
-        _publish(tmp, path)
-    except BaseException as e:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        if isinstance(e, ExportError):
-            raise
-        if isinstance(e, OSError):
-            raise ExportError(f"cannot write {path!r}: {e.strerror or e}") from e
-        if isinstance(e, RuntimeError):
-            raise ExportError(f"Blender's glTF exporter failed: {e}") from e
-        raise
+
+    _run_exporter("glTF", path, ".glb", run)
     if report is not None:
         report({'INFO'}, f"wrote {path} (frames {first}..{last})")
     return path
@@ -299,33 +283,22 @@ def export_bvh(obj, filepath, *, report=None) -> str:
     """The armature's motion as BVH over the walk's frame range (Blender's exporter:
     armature space, Z up; rotation orders as the bones' own)."""
     obj = resolve_character(obj)
-    path = _check_target(filepath, ".bvh")
+    path = _check_target(filepath)
     scene = _scene_of(obj)
     first, last = walk_frame_range(obj)
     _ensure_addon("io_anim_bvh", bpy.ops.export_anim.bvh)
-    tmp = _temp_name(path, ".bvh")
-    try:
-        with _export_state(scene, obj, [obj], None), _others_hidden(scene, [obj] + list(obj.children_recursive)):
-            # (its "BVH Exported: <temporary name>" print would only confuse)
-            with bpy.context.temp_override(object=obj, active_object=obj,
-                                           selected_objects=[obj]), \
-                    contextlib.redirect_stdout(io.StringIO()):
-                res = bpy.ops.export_anim.bvh(
-                    filepath=tmp, check_existing=False, frame_start=first, frame_end=last,
-                    global_scale=1.0, rotate_mode='NATIVE', root_transform_only=False)
-        if 'FINISHED' not in res:
-            raise ExportError(f"Blender's BVH exporter did not finish: {res}")
-        _publish(tmp, path)
-    except BaseException as e:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        if isinstance(e, ExportError):
-            raise
-        if isinstance(e, OSError):
-            raise ExportError(f"cannot write {path!r}: {e.strerror or e}") from e
-        if isinstance(e, RuntimeError):
-            raise ExportError(f"Blender's BVH exporter failed: {e}") from e
-        raise
+
+    def run(tmp):
+        # (its "BVH Exported: <temporary name>" print would only confuse)
+        with _export_state(scene, obj, [obj], None), \
+                _others_hidden(scene, [obj] + list(obj.children_recursive)), \
+                bpy.context.temp_override(object=obj, active_object=obj, selected_objects=[obj]), \
+                contextlib.redirect_stdout(io.StringIO()):
+            return bpy.ops.export_anim.bvh(
+                filepath=tmp, check_existing=False, frame_start=first, frame_end=last,
+                global_scale=1.0, rotate_mode='NATIVE', root_transform_only=False)
+
+    _run_exporter("BVH", path, ".bvh", run)
     if report is not None:
         report({'INFO'}, f"wrote {path} (frames {first}..{last})")
     return path
