@@ -10,6 +10,7 @@ import tempfile
 
 import numpy as np
 
+from walkscript_addon.blender.space import quat_mul   # numpy only: importable without bpy
 from walkscript_addon.core import pipeline
 from walkscript_addon.core.motion import Motion
 from walkscript_addon.core.rig import forward_kinematics, load_rig
@@ -26,15 +27,6 @@ MULTI = "stroll.walk"        # the multi-command example (walk, wait, walk, turn
 def example(name: str) -> str:
     with open(os.path.join(EXAMPLES, name), encoding="utf-8") as fh:
         return fh.read()
-
-
-def quat_mul(a, b):
-    aw, ax, ay, az = np.moveaxis(a, -1, 0)
-    bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack([aw * bw - ax * bx - ay * by - az * bz,
-                     aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw], axis=-1)
 
 
 def synthetic_motion(text: str = "walk from(-1,0,0) to(1,0,0) during 3.0", fps: float = 24.0,
