@@ -16,7 +16,10 @@ import bpy
 from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper
 
+from ..core.hanim import check_name
 from . import character
+from .exports import EXPORTERS, ExportError, resolve_character
+
 
 def _character_search(self, context, edit_text):
     scene = context.scene if context is not None else None
@@ -27,7 +30,6 @@ def _character_search(self, context, edit_text):
 def _default_character(context):
     """The active object's character, else the scene's only one, else None (several
     characters and none active: the user must say which)."""
-    from .exports import ExportError, resolve_character
     obj = context.active_object
     if obj is not None:
         try:
@@ -48,13 +50,11 @@ class _WalkExport(ExportHelper):
                     "empty: the active object's character, or the scene's only one")
 
     def _target(self, context):
-        from .exports import ExportError
         name = self.character.strip()
         if name:
             obj = context.scene.objects.get(name)
             if obj is None:
                 raise ExportError(f"no object {name!r} in this scene")
-            from .exports import resolve_character
             return resolve_character(obj)
         obj = _default_character(context)
         if obj is None:
@@ -67,7 +67,6 @@ class _WalkExport(ExportHelper):
         return obj
 
     def invoke(self, context, event):
-        from .exports import ExportError
         try:
             obj = self._target(context)
         except ExportError as err:
@@ -84,7 +83,6 @@ class _WalkExport(ExportHelper):
         return {}
 
     def execute(self, context):
-        from .exports import EXPORTERS, ExportError
         try:
             obj = self._target(context)
             EXPORTERS[self.fmt](obj, self.filepath, report=self.report, **self._options())
@@ -106,7 +104,6 @@ class _HAnimExport(_WalkExport):
     def execute(self, context):
         name = self.humanoid_name.strip()
         if name:
-            from ..core.hanim import check_name
             try:
                 check_name(name)
             except ValueError as err:
