@@ -193,7 +193,7 @@ def test_preview_follow_tiles_frame_the_figure(tmp_path, ws):
     render = scene.render
     settings = (render.engine, render.resolution_x, render.resolution_y, render.filepath,
                 render.use_stamp, scene.camera, scene.frame_current,
-                scene.display.shading.show_shadows)
+                scene.display.shading.show_shadows, scene.display.render_aa)
     meshes = preview.figure_meshes(result.armature)
     assert len(meshes) > 10
     shown = preview.render_contact_sheet(bpy.context, result, str(tmp_path / "a.png"),
@@ -212,7 +212,7 @@ def test_preview_follow_tiles_frame_the_figure(tmp_path, ws):
     assert _datablock_counts() == before
     assert (render.engine, render.resolution_x, render.resolution_y, render.filepath,
             render.use_stamp, scene.camera, scene.frame_current,
-            scene.display.shading.show_shadows) == settings
+            scene.display.shading.show_shadows, scene.display.render_aa) == settings
     assert shown.size == hidden.size and shown.tile_size == (320, 240)
     assert shown.overview_size[0] == 3 * 320 + 2 * 4
     ov_a, tiles_a = _layout(_sheet_pixels(shown.filepath), 3, 3, 320, 240)

@@ -8,7 +8,8 @@ Layout (first row on top):
     offset from the figure at that frame (three-quarter view from its front-right, a
     little above), so the figure fills about ``fill`` of the tile height and the
     footprints around it are seen on the ground.
-Each tile is stamped with the character, frame number and time. The tiles are combined
+Each tile is stamped with the character, frame number, time and (frame tiles) the
+figure's facing direction in script coordinates, as ``turn.to`` takes it. The tiles are combined
 with numpy through bpy.data.images (no imaging library). Everything temporary (cameras,
 ground plane and its material, images, hidden flags) is removed or restored afterwards
 and every render/shading setting touched is put back, so the scene the user saves
@@ -27,7 +28,7 @@ import bpy
 import numpy as np
 from mathutils import Vector
 
-from .space import scene_fps, to_blender
+from .space import scene_fps, to_blender, to_script
 
 ROOT_BONE, LEFT_HIP, RIGHT_HIP = "humanoid_root", "l_hip", "r_hip"
 GROUND_MARGIN = 40.0     # the ground plane reaches this many figure heights past the walk
@@ -160,8 +161,11 @@ def render_contact_sheet(context, result, filepath: str, *, frames: Sequence[int
     # centre the view on the framed points' extent (not their mean)
     mid = 0.5 * (local.min(axis=0) + local.max(axis=0))
     ov_mat.translation = ov_mat @ Vector((float(mid[0]), float(mid[1]), 0.0))
-    ov_h = int(round(min(max(ov_w * span_y / span_x, 0.6 * h), 2 * h) / 2.0)) * 2
-    ov_scale = 1.06 * max(span_x, span_y * ov_w / ov_h)
+    # pixels per metre: the walk fits the row's width, but a figure stays under about
+    # 0.45 of a tile height (a short walk's overview is not one giant figure)
+    ppm = min(ov_w / span_x, 0.45 * h / height)
+    ov_h = int(round(min(max(span_y * ppm, 0.6 * h), 2 * h) / 2.0)) * 2
+    ov_scale = 1.06 * max(ov_w / ppm, span_y * ov_w / ov_h)
 
     render, shading = scene.render, scene.display.shading
     saved = dict(engine=render.engine, res_x=render.resolution_x, res_y=render.resolution_y,
@@ -171,7 +175,7 @@ def render_contact_sheet(context, result, filepath: str, *, frames: Sequence[int
                  note=render.use_stamp_note, note_text=render.stamp_note_text,
                  light=shading.light, color_type=shading.color_type,
                  shadows=shading.show_shadows, cavity=shading.show_cavity,
-                 film=render.film_transparent)
+                 film=render.film_transparent, aa=scene.display.render_aa)
     stamp_flags = [p.identifier for p in render.bl_rna.properties
                    if p.identifier.startswith("use_stamp_") and p.type == 'BOOLEAN']
     saved_flags = {f: getattr(render, f) for f in stamp_flags}
@@ -204,6 +208,7 @@ def render_contact_sheet(context, result, filepath: str, *, frames: Sequence[int
         shading.light = 'STUDIO'
         shading.color_type = 'MATERIAL'
         shading.show_cavity = False
+        scene.display.render_aa = 'FXAA'      # one sample: fast, and smooth enough here
         for f in stamp_flags:
             setattr(render, f, False)
         render.use_stamp_note = True
@@ -233,7 +238,9 @@ def render_contact_sheet(context, result, filepath: str, *, frames: Sequence[int
             cam.matrix_world, _ = follow_camera(root, forward, height, elevation=elevation,
                                                 azimuth=azimuth, fill=fill, vfov=vfov)
             t = (frame - scene.frame_start) / fps
-            render.stamp_note_text = f"{name}  frame {frame}  t = {t:.2f} s"
+            fx, _, fz = to_script(forward)       # as the script's turn.to(x, 0, z)
+            render.stamp_note_text = (f"{name}  frame {frame}  t = {t:.2f} s  "
+                                      f"facing ({fx:+.2f}, 0, {fz:+.2f})")
             tiles.append(_load_pixels(shoot(f"tile_{k:02d}"), w, h, images))
 
         # overview: the footprints without the figure, then the figure at each frame
@@ -310,5 +317,6 @@ def render_contact_sheet(context, result, filepath: str, *, frames: Sequence[int
         shading.color_type = saved["color_type"]
         shading.show_shadows = saved["shadows"]
         shading.show_cavity = saved["cavity"]
+        scene.display.render_aa = saved["aa"]
         scene.frame_set(saved["frame"])
         shutil.rmtree(tmpdir, ignore_errors=True)
