@@ -146,7 +146,8 @@ def run(args) -> int:
         sheet = render_contact_sheet(bpy.context, result, args.preview,
                                      frames=sheet_frames(result, args.preview_frames))
         print(f"walkscript: wrote {args.preview} ({sheet.size[0]}x{sheet.size[1]}: "
-              f"frames {', '.join(map(str, sheet.frames))} in {sheet.rows} rows of "
+              f"an overview {sheet.overview_size[0]}x{sheet.overview_size[1]} over frames "
+              f"{', '.join(map(str, sheet.frames))} in {sheet.rows} rows of "
               f"{sheet.columns}, tiles {sheet.tile_size[0]}x{sheet.tile_size[1]})")
     exports = [(fmt, getattr(args, fmt)) for fmt in ("wrl", "x3d", "glb", "bvh")
                if getattr(args, fmt)]
