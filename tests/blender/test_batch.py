@@ -149,17 +149,18 @@ def test_preview_contact_sheet(tmp_path):
     run = _run("--script", os.path.join(EXAMPLES, "short.walk"), "--preview", png,
                "--preview-frames", 4)
     assert run.returncode == 0, run.stderr
-    m = re.search(r"\((\d+)x(\d+): frames ([\d, ]+) in (\d+) rows of (\d+), "
-                  r"tiles (\d+)x(\d+)\)", run.stdout)
+    m = re.search(r"\((\d+)x(\d+): an overview (\d+)x(\d+) over frames ([\d, ]+) in "
+                  r"(\d+) rows of (\d+), tiles (\d+)x(\d+)\)", run.stdout)
     assert m, run.stdout
-    W, H, frames, rows, cols, tw, th = m.groups()
-    W, H, rows, cols, tw, th = map(int, (W, H, rows, cols, tw, th))
+    W, H, ow, oh, frames, rows, cols, tw, th = m.groups()
+    W, H, ow, oh, rows, cols, tw, th = map(int, (W, H, ow, oh, rows, cols, tw, th))
     frames = [int(f) for f in frames.split(",")]
     assert frames == [1, 21, 41, 61] and rows * cols >= 4 > (rows - 1) * cols
     assert _png_size(png) == (W, H)
     assert W == cols * tw + (cols + 1) * 4
     ov_h = H - rows * th - (rows + 2) * 4        # the overview row on top
     assert 0.6 * th - 2 <= ov_h <= 2 * th, ov_h
+    assert (ow, oh) == (W - 8, ov_h)             # the overview the batch reports
     overview, tiles = _layout(_sheet_pixels(png), len(frames), cols, tw, th)
     for tile in [overview, *tiles]:
         assert tile.std() > 0.02           # something drawn in every tile
