@@ -30,12 +30,16 @@ from contextlib import contextmanager
 from typing import Optional
 
 import bpy
+import numpy as np
 
 from ..core.hanim import ExportError, atomic_path, check_target
-from ..core.rig import load_rig
+from ..core.rig import euler_matrix, load_rig, matrix_to_quat
 from ..core.vrml import write_vrml
 from ..core.x3d import write_x3d
 from . import character
+from .armature import ROOT, motion_channels
+from .keyframes import Channel, new_action, write_channels
+from .space import continuous_quats
 
 __all__ = ["ExportError", "resolve_character", "humanoid_name", "walk_frame_range",
            "export_wrl", "export_x3d", "export_glb", "export_bvh"]
@@ -245,9 +249,61 @@ def _run_exporter(kind: str, path: str, ext: str, run) -> None:
             raise ExportError(f"Blender's {kind} exporter wrote no file")
 
 
+def _quaternion_channels(obj) -> list:
+    """The walk as F-curve channels with every animated bone in quaternion form: the root's
+    location + rotation as keyed, each joint's Euler axes combined into one rotation_quaternion
+    per frame (the same rotation, in the bone's own Euler order)."""
+    gen = _generated(obj)
+    rig = load_rig(gen.plan.figure.height)
+    channels = [ch for ch in motion_channels(rig, gen.motion)
+                if ch.data_path == f'pose.bones["{ROOT}"].location'
+                or ch.data_path == f'pose.bones["{ROOT}"].rotation_quaternion']
+    angles = np.asarray(gen.motion.angles, dtype=float)
+    for j in sorted({int(k) for k in rig.axis_joint}):
+        xyz = np.zeros((len(angles), 3))
+        for k in np.flatnonzero(rig.axis_joint == j):
+            xyz[:, "xyz".index(rig.axis_letter[k])] = angles[:, k]
+        q = continuous_quats(matrix_to_quat(euler_matrix(xyz, rig.euler_orders[j])))
+        joint = rig.joint_names[j]
+        channels += [Channel(f'pose.bones["{joint}"].rotation_quaternion', i, q[:, i], joint)
+                     for i in range(4)]
+    return channels
+
+
+@contextmanager
+def _quaternion_walk(obj):
+    """For the length of the block: the armature plays a temporary copy of its walk with its
+    bones in quaternion mode and the keys starting on frame 0; then everything is put back
+    and the copy removed. Blender's glTF exporter takes such keys as they are (no
+    re-sampling, 3x faster), with a key at every frame as the walk has; on Euler bones
+    its keyframe route would not keep each joint's Euler order, and it ignores
+    slide-to-zero, hence the copy. Yields the last frame."""
+    channels = _quaternion_channels(obj)
+    n = len(channels[0].values)
+    adt = obj.animation_data
+    old_action, old_slot = adt.action, adt.action_slot
+    bones = {ch.data_path.split('"')[1] for ch in channels}
+    old_modes = {b: obj.pose.bones[b].rotation_mode for b in bones}
+    action = None
+    try:
+        for b in bones:
+            obj.pose.bones[b].rotation_mode = 'QUATERNION'
+        action, bag = new_action(obj, f"{obj.name}.gltf_export")
+        write_channels(bag, np.arange(n, dtype=float), channels)
+        yield n - 1
+    finally:
+        adt.action = old_action
+        if old_slot is not None and adt.action_slot != old_slot:
+            adt.action_slot = old_slot
+        for b, mode in old_modes.items():
+            obj.pose.bones[b].rotation_mode = mode
+        if action is not None:
+            bpy.data.actions.remove(action)
+
+
 def export_glb(obj, filepath, *, report=None) -> str:
-    """The armature and its segment meshes as binary glTF, the walk sampled at every frame
-    of its range (glTF time 0 = the walk's first frame)."""
+    """The armature and its segment meshes as binary glTF, a key at every frame of the walk
+    (glTF time 0 = the walk's first frame)."""
     obj = resolve_character(obj)
     path = _check_target(filepath)
     scene = _scene_of(obj)
@@ -256,8 +312,9 @@ def export_glb(obj, filepath, *, report=None) -> str:
     _ensure_addon("io_scene_gltf2", bpy.ops.export_scene.gltf)
 
     def run(tmp):
-        with _export_state(scene, obj, parts, (first, last)), _others_hidden(scene, parts), \
-                _quiet_gltf():
+        with _quaternion_walk(obj) as n_last, \
+                _export_state(scene, obj, parts, (0, n_last)), \
+                _others_hidden(scene, parts), _quiet_gltf():
             return bpy.ops.export_scene.gltf(**_known_options(
                 bpy.ops.export_scene.gltf,
                 filepath=tmp, check_existing=False, export_format='GLB',
@@ -265,9 +322,9 @@ def export_glb(obj, filepath, *, report=None) -> str:
                 use_active_collection=False, use_active_scene=True,
                 export_yup=True, export_apply=False,
                 export_cameras=False, export_lights=False, export_extras=False,
-                export_animations=True, export_animation_mode='ACTIONS',
+                export_animations=True, export_animation_mode='ACTIVE_ACTIONS',
                 export_frame_range=True, export_frame_step=1,
-                export_force_sampling=True, export_anim_slide_to_zero=True,
+                export_force_sampling=False, export_anim_slide_to_zero=True,
                 export_optimize_animation_size=False, export_reset_pose_bones=True,
                 export_anim_single_armature=True, export_def_bones=False,
                 export_leaf_bone=False, export_rest_position_armature=True,
