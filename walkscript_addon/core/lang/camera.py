@@ -62,6 +62,7 @@ class CameraShot:
     target_object: Optional[str] = None    # ... or a scene object's name
     after: int = 0                         # how many commands come before it in the text
     blend: Optional[object] = None         # seconds (a float or Quantity): move, not cut, in
+    subject: Optional[str] = None          # the cast member filmed (None: the one character)
     loc: Loc = _loc()
     loc_mode: Loc = _loc()
     loc_offset: Loc = _loc()
@@ -213,6 +214,7 @@ class TimedCamera:
     target_object: Optional[str] = None
     anchors: Tuple[str, ...] = ()
     blend: float = 0.0                        # s: the move onto this set-up (0: a cut)
+    subject: Optional[str] = None             # the cast member filmed (None: the one character)
 
     @property
     def kind(self) -> str:
