@@ -72,6 +72,9 @@ class _Approach:
     distance (closed form) and where in the interval it falls."""
 
     def __init__(self, track_a, track_b, end: float):
+        # 0 and ``end`` are breakpoints already for planner plans (the initial pair
+        # strikes at timeline.start = 0, the final pair leaves at timeline.end:
+        # core/plan/footprints.py); listed so that the scene is covered whatever the plan
         t = np.unique(np.concatenate((track_a[0], track_b[0], [0.0, float(end)])))
         if t.size == 1:                 # a scene of one instant: one degenerate interval
             t = np.repeat(t, 2)
