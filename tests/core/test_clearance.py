@@ -259,3 +259,14 @@ def test_cost_is_linear_in_the_footprints():
     merged = clearance._Approach(centre_track(a), centre_track(b), 600.0)
     assert len(merged.t) <= 2 * (len(a.footprints) + len(b.footprints)) + 2
     assert len(a.footprints) > 900          # a long walk: a quadratic pass would show
+
+
+def test_the_module_does_not_need_bpy():
+    import subprocess
+    import sys
+    code = ("import sys; sys.modules['bpy'] = None\n"
+            "import walkscript_addon.core.plan.clearance as c; print(c.SHOULDER_WIDTH)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=__file__.rsplit("/tests/", 1)[0])
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "0.259"
