@@ -44,13 +44,11 @@ CASES = [
     ('camera_unknown_mode', 'camera orbit during 2', 1, 8,
      "expected 'follow' or 'at(x, y, z)' after 'camera', found 'orbit'"),
     ('camera_follow_a_name', 'camera follow alice', 1, 15,
-     "'alice' after 'camera follow' would name a character: a script has one character "
-     "today (several named characters are not built yet), and the camera follows it "
-     "without a name"),
+     "'alice' names no character: the script declares none (the camera films the script's "
+     "one character without a name; or declare 'character alice')"),
     ('camera_look_at_a_name', 'camera at(3,1.5,3) look.at alice', 1, 28,
-     "'alice' after 'look.at' would name a character: a script has one character today "
-     "(several named characters are not built yet), and the camera looks at it without a "
-     "name"),
+     "'alice' names no character: the script declares none (the camera films the script's "
+     "one character without a name; or declare 'character alice')"),
     ('camera_at_under_ground', 'camera at(3,0,3)', 1, 13,
      "a camera must stand at least 0.05 m above the ground (y >= 0.05), found y = 0"),
     ('camera_at_missing_paren', 'camera at 3', 1, 11,

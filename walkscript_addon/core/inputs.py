@@ -13,7 +13,8 @@ the reason it has none: "the file ... is missing"). The others
 are Blender-side choices stored with the character: the text block the script came from,
 the performer (the built-in figure, or a user armature by object name), the stage (the
 object whose frame the script's coordinates live in: the scene origin when empty) and
-footprint overrides (user edits of single footprints).
+footprint overrides (user edits of single footprints), and for a script with several
+characters the one these inputs make (``character``: its name in the cast).
 """
 from __future__ import annotations
 
@@ -70,10 +71,15 @@ class GenerateInputs:
     roles: str = ""                         # the performer's role table: "" detect, a preset name or a .json file
     stage: str = ""                         # "" = the scene origin; else an object's name
     overrides: Tuple[dict, ...] = ()        # footprint edits (index + changed fields: core/plan/edits.py)
+    character: str = ""                     # "" = the script's one character; else the cast
+    #                                         member these inputs make (core/lang/cast.py)
 
     def __post_init__(self):
         if not isinstance(self.text, str):
             raise ValueError(f"the script text must be a string, not {type(self.text).__name__}")
+        if not isinstance(self.character, str):
+            raise ValueError(f"the character must be a name (a string), not "
+                             f"{type(self.character).__name__}")
         if self.first_foot not in FIRST_FEET:
             raise ValueError(f"first foot must be 'left' or 'right', not {self.first_foot!r}")
         for name in ("height", "fps"):

@@ -1,9 +1,11 @@
 """The one function every front end calls: GenerateInputs -> Script -> Timeline ->
-FootprintPlan -> Motion, returning every stage's value."""
+FootprintPlan -> Motion, returning every stage's value; and for a script with several
+characters (core/lang/cast.py) ``generate_cast``, the same for every one of them, their
+footprints checked against each other (core/plan/clearance.py)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional, Union
+from typing import Mapping, Optional, Tuple, Union
 
 from .errors import ScriptError
 from .figure import Figure
@@ -11,6 +13,7 @@ from .inputs import GenerateInputs
 from .body.motion import Motion
 from .lang.script import Script, parse
 from .lang.timeline import Timeline, check_frames, resolve
+from .lang.cast import CastTimeline
 from .plan.footprints import FootprintPlan
 
 
@@ -23,6 +26,12 @@ class Generated:
     motion: Optional[Motion]
 
 
+def _as_inputs(inputs: Union[GenerateInputs, str], fields) -> GenerateInputs:
+    if isinstance(inputs, str):
+        return GenerateInputs(inputs, **fields)
+    return inputs.replace(**fields) if fields else inputs
+
+
 def generate(inputs: Union[GenerateInputs, str], *, with_motion: bool = True,
              figure: Optional[Figure] = None, rig=None, first_frame: float = 0.0,
              **fields) -> Generated:
@@ -32,14 +41,24 @@ def generate(inputs: Union[GenerateInputs, str], *, with_motion: bool = True,
     ``inputs`` is a GenerateInputs; a plain script text with GenerateInputs' fields as
     keywords (``generate(text, height=1.8, fps=30)``) is the same thing written short.
     ``first_frame`` is the scene frame of t = 0 (for the check against Blender's last
-    frame, timeline.check_frames)."""
-    if isinstance(inputs, str):
-        inputs = GenerateInputs(inputs, **fields)
-    elif fields:
-        inputs = inputs.replace(**fields)
+    frame, timeline.check_frames). For a script with a cast, ``inputs.character`` names
+    the member to make (the others are resolved and planned for its anchors and the
+    clearance check: generate_cast); ``figure`` and ``rig`` are that member's."""
+    inputs = _as_inputs(inputs, fields)
+    script = parse(inputs.text)
+    if script.cast:
+        if not inputs.character:
+            raise ValueError("the script has several characters: generate_cast makes them "
+                             "all, or name one in inputs.character")
+        cast = generate_cast(inputs, with_motion=with_motion, first_frame=first_frame,
+                             only=inputs.character, figure=figure, rig=rig, script=script)
+        return cast.member(inputs.character)
+    if inputs.character:
+        raise ScriptError(f"the script declares no characters, so it has no "
+                          f"'{inputs.character}' (a script with one character names none)",
+                          1, 1)
     from .plan.planner import plan_footsteps
     figure = figure if figure is not None else Figure(inputs.height)
-    script = parse(inputs.text)
     timeline = resolve(script, figure, inputs.markers, inputs.strips, inputs.first_foot,
                        inputs.curves, inputs.fps, inputs.objects, inputs.audio)
     if with_motion:
@@ -48,14 +67,91 @@ def generate(inputs: Union[GenerateInputs, str], *, with_motion: bool = True,
     if inputs.overrides:          # the animator's footprint edits (core/plan/edits.py)
         from .plan.edits import apply_edits
         plan = apply_edits(plan, inputs.overrides)
-    motion = None
-    if with_motion:
-        from .body.motion_builder import build_motion
-        try:
-            motion = build_motion(plan, inputs.fps, rig)
-        except ScriptError as err:
-            if inputs.overrides and getattr(err, "time", None) is not None:
-                from .plan.edits import body_cannot_walk
-                raise body_cannot_walk(plan, inputs.overrides, err.time, err.detail) from None
-            raise
+    motion = _motion(plan, inputs, rig) if with_motion else None
     return Generated(inputs, script, timeline, plan, motion)
+
+
+def _motion(plan, inputs: GenerateInputs, rig):
+    from .body.motion_builder import build_motion
+    try:
+        return build_motion(plan, inputs.fps, rig)
+    except ScriptError as err:
+        if inputs.overrides and getattr(err, "time", None) is not None:
+            from .plan.edits import body_cannot_walk
+            raise body_cannot_walk(plan, inputs.overrides, err.time, err.detail) from None
+        raise
+
+
+@dataclass(frozen=True, eq=False)
+class CastGenerated:
+    """Every character of a cast script (core/lang/cast.py), in the order of its
+    declarations, each a Generated whose inputs name it (``inputs.character``); the
+    scene's timeline (the cameras, the scene's end)."""
+    inputs: GenerateInputs
+    script: Script
+    timeline: "CastTimeline"
+    members: Tuple[Generated, ...]
+
+    def member(self, name: str) -> Generated:
+        for g in self.members:
+            if g.inputs.character == name:
+                return g
+        raise KeyError(f"the cast has no character {name!r}")
+
+    @property
+    def names(self) -> Tuple[str, ...]:
+        return tuple(g.inputs.character for g in self.members)
+
+
+def member_figure(character, inputs: GenerateInputs) -> Figure:
+    """A cast member's built-in figure: its own height, else the inputs' (the panel's)."""
+    return Figure(character.height if character.height is not None else inputs.height)
+
+
+def generate_cast(inputs: Union[GenerateInputs, str], *, with_motion: bool = True,
+                  first_frame: float = 0.0, only: Optional[str] = None,
+                  edits: Optional[Mapping[str, tuple]] = None, figure: Optional[Figure] = None,
+                  rig=None, script: Optional[Script] = None, **fields) -> CastGenerated:
+    """Every character of the cast script ``inputs.text``: each resolved (in the order its
+    cross-character anchors ask), planned, and checked against the others for room
+    (core/plan/clearance.py), before any motion is made; then the motion of each (of
+    ``only`` alone when given: the others then have none). ``edits``: each member's
+    footprint edits by name (``inputs.overrides`` are ``inputs.character``'s); ``figure``
+    and ``rig``: ``only``'s (a performer), the others get the built-in figure.
+    ScriptError for any bad input, as generate."""
+    from .lang.cast import resolve_cast
+    from .plan.clearance import check_clearance
+    from .plan.planner import plan_footsteps
+    inputs = _as_inputs(inputs, fields)
+    script = script if script is not None else parse(inputs.text)
+    if not script.cast:
+        raise ValueError("generate_cast needs a script with characters ('character ...')")
+    names = [c.name for c in script.cast]
+    if only is not None and only not in names:
+        raise ScriptError(f"the script has no character '{only}': its cast is "
+                          f"{', '.join(names)}", 1, 1)
+    edits = dict(edits or {})
+    if inputs.character and inputs.overrides:
+        edits[inputs.character] = inputs.overrides
+    figures = {c.name: (figure if figure is not None and c.name == only
+                        else member_figure(c, inputs)) for c in script.cast}
+    cast_tl = resolve_cast(script, figures, inputs.markers, inputs.strips, inputs.first_foot,
+                           inputs.curves, inputs.fps, inputs.objects, inputs.audio)
+    plans = []
+    for c, tl in cast_tl.members:
+        if with_motion and (only is None or c.name == only):
+            check_frames(tl, inputs.fps, first_frame)
+        plan = plan_footsteps(tl, figures[c.name])
+        if edits.get(c.name):
+            from .plan.edits import apply_edits
+            plan = apply_edits(plan, edits[c.name])
+        plans.append(plan)
+    check_clearance([(c.name, plan) for (c, _), plan in zip(cast_tl.members, plans)])
+    members = []
+    for (c, tl), plan in zip(cast_tl.members, plans):
+        own = inputs.replace(character=c.name, overrides=tuple(edits.get(c.name, ())))
+        motion = None
+        if with_motion and (only is None or c.name == only):
+            motion = _motion(plan, own, rig if c.name == only else None)
+        members.append(Generated(own, c.script, tl, plan, motion))
+    return CastGenerated(inputs, script, cast_tl, tuple(members))

@@ -50,7 +50,7 @@ def _timing_refs(index: int, timing, default_line: int) -> List[AnchorRef]:
     refs = []
     for clause in ("at", "until", "during"):
         value = getattr(timing, clause)
-        if isinstance(value, Anchor):
+        if isinstance(value, Anchor) and value.kind != "character":   # (no timeline object)
             line, col = location_of(value)
             refs.append(AnchorRef(index, line or default_line, clause, value.kind, value.name,
                                   anchor_text(clause, value), col, value.edge))
@@ -79,7 +79,7 @@ def script_references(script: Script) -> List[AnchorRef]:
             refs.append(AnchorRef(i, line or cmd_line, "along", "curve", curve.name,
                                   f'along curve("{curve.name}"){rev}', col, "path"))
         for via in getattr(cmd, "via", ()) or ():
-            if isinstance(via.at, Anchor):
+            if isinstance(via.at, Anchor) and via.at.kind != "character":
                 line, col = location_of(via.at)
                 refs.append(AnchorRef(i, line or cmd_line, "via", via.at.kind, via.at.name,
                                       "via " + anchor_text("at", via.at), col, via.at.edge))

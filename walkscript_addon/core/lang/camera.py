@@ -2,14 +2,15 @@
 text, and its resolution into absolute times (TimedCamera). The camera's path is solved
 from the motion in core/body/camera_path.py; the language is docs/language.md, "Camera".
 
-    camera follow [offset(x, y, z)] {timing | blend T}
-    camera at(x, y, z) [look.at(x, y, z) | look.at object("Name")] {timing | blend T}
+    camera follow [NAME] [offset(x, y, z)] {timing | blend T}
+    camera at(x, y, z) [look.at(x, y, z) | look.at object("Name") | look.at NAME]
+                       {timing | blend T}
 
 ``camera follow`` keeps the script's character framed from behind and beside it;
 ``camera at`` stands still and aims at the character (or at the point or object given).
-A word after ``follow`` or ``look.at`` is kept for naming a character once a script can
-have several (``camera follow alice``, ``look.at alice``): today it is refused with that
-reason.
+In a script with several characters (core/lang/cast.py) the camera names the one it
+films: ``camera follow alice``, ``camera at(x, y, z) look.at alice`` (check_subjects); with
+one declared character the name may be left out; a script with no cast names none.
 
 Camera commands are a layer beside the walks, turns and waits, like gestures, with the
 same timing clauses, anchors and start rule (lang/gestures.py). A camera command with no
@@ -27,7 +28,7 @@ the look.at point or the 'object' keyword), loc_blend (the 'blend' keyword).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from typing import List, Mapping, Optional, Sequence, Tuple
 
@@ -69,6 +70,7 @@ class CameraShot:
     loc_look: Loc = _loc()
     loc_target: Loc = _loc()
     loc_blend: Loc = _loc()
+    loc_subject: Loc = _loc()              # the character's name after follow / look.at
 
 
 # ---------------------------------------------------------------------------------- parse
@@ -97,21 +99,51 @@ def _take_blend(p: _LineParser):
     return found if found is not None else (None, None)
 
 
-def _no_name(p: _LineParser, tok: _Tok, where: str) -> ScriptError:
-    return p.fail(tok, f"'{tok.text}' after {where} would name a character: a script has one "
-                       f"character today (several named characters are not built yet), and "
-                       f"the camera {'follows' if 'follow' in where else 'looks at'} it "
-                       f"without a name")
+def check_subjects(cameras: Sequence[CameraShot], cast: Sequence[str]) -> List[CameraShot]:
+    """The cameras with their subjects checked against the script's ``cast`` (its
+    characters' names, empty for a script with one character): a named subject must be in
+    the cast; with several characters every camera that films one names it; with one
+    character, a camera naming none films it. ScriptError at the name."""
+    out = []
+    for c in cameras:
+        loc = c.loc_subject or c.loc
+        if c.subject is not None and not cast:
+            raise ScriptError(f"'{c.subject}' names no character: the script declares none "
+                              f"(the camera films the script's one character without a "
+                              f"name; or declare 'character {c.subject}')", loc.line, loc.col)
+        if c.subject is not None and c.subject not in cast:
+            raise ScriptError(f"'{c.subject}' names no character: the cast is "
+                              f"{', '.join(repr(n) for n in cast)}", loc.line, loc.col)
+        films = c.mode == "follow" or (c.target is None and c.target_object is None)
+        if c.subject is None and films and len(cast) > 1:
+            what = "camera follow" if c.mode == "follow" else "look.at"
+            raise ScriptError(f"which character does this camera film? the cast is "
+                              f"{', '.join(repr(n) for n in cast)}: write e.g. "
+                              f"'{what} {cast[0]}'", c.loc.line if c.loc else 1,
+                              c.loc.col if c.loc else 1)
+        if c.subject is None and films and len(cast) == 1:
+            c = replace(c, subject=cast[0])
+        out.append(c)
+    return out
+
+
+def _subject(p: _LineParser, tok: _Tok) -> Tuple[str, Loc]:
+    """A character's name after ``follow`` or ``look.at`` (checked by check_subjects)."""
+    p.take()
+    return tok.text, tok.loc
 
 
 def parse_camera(p: _LineParser, kw: _Tok, after: int) -> CameraShot:
     """One camera line after its keyword ``kw`` (script.parse calls this)."""
     mode_tok = p.take()
-    position = offset = target = obj = None
-    loc_offset = loc_look = loc_target = None
+    position = offset = target = obj = subject = None
+    loc_offset = loc_look = loc_target = loc_subject = None
     if mode_tok.is_word("follow"):
         mode = "follow"
         tok = p.peek()
+        if tok.kind == "word" and tok.value not in ALL_CLAUSES + CLAUSES + ("offset",):
+            subject, loc_subject = _subject(p, tok)
+            tok = p.peek()
         if tok.is_word("offset"):
             p.take()
             loc_offset = tok.loc
@@ -125,8 +157,6 @@ def parse_camera(p: _LineParser, kw: _Tok, after: int) -> CameraShot:
                 raise p.fail(tok, f"offset{_vec(offset)} puts the camera inside the body: a "
                                   f"follow camera stays at least {MIN_OFFSET:g} m from the "
                                   f"character's centre")
-        elif tok.kind == "word" and tok.value not in ALL_CLAUSES + CLAUSES:
-            raise _no_name(p, tok, "'camera follow'")
     elif mode_tok.is_word("at"):
         mode = "fixed"
         position, parts = p.vector(mode_tok)
@@ -151,7 +181,7 @@ def parse_camera(p: _LineParser, kw: _Tok, after: int) -> CameraShot:
                                       f"{_vec(position)} (nearer than {MIN_AIM:g} m): it "
                                       f"gives the camera no direction")
             elif nxt.kind == "word" and nxt.value not in ALL_CLAUSES + CLAUSES:
-                raise _no_name(p, nxt, "'look.at'")
+                subject, loc_subject = _subject(p, nxt)
             else:
                 raise p.fail(nxt, f"expected a target after 'look.at': (x, y, z) or "
                                   f"object(\"name\"), found {nxt.found()}")
@@ -163,10 +193,12 @@ def parse_camera(p: _LineParser, kw: _Tok, after: int) -> CameraShot:
                                f"{mode_tok.found()}")
     blend, blend_tok = _take_blend(p)
     timing, _, _ = p.clauses("camera", {})
-    return CameraShot(mode, timing, position, offset, target, obj, after, blend, loc=kw.loc,
+    return CameraShot(mode, timing, position, offset, target, obj, after, blend, subject,
+                      loc=kw.loc,
                       loc_mode=mode_tok.loc, loc_offset=loc_offset, loc_look=loc_look,
                       loc_target=loc_target,
-                      loc_blend=blend_tok.loc if blend_tok is not None else None)
+                      loc_blend=blend_tok.loc if blend_tok is not None else None,
+                      loc_subject=loc_subject)
 
 
 # ---------------------------------------------------------------------------------- write
@@ -177,6 +209,8 @@ def format_camera(c: CameraShot) -> str:
         if c.position is not None or c.target is not None or c.target_object is not None:
             raise ValueError(f"a follow camera has no place or target: {c!r}")
         text = "camera follow"
+        if c.subject is not None:
+            text += f" {c.subject}"
         if c.offset is not None:
             text += f" offset{_vec(c.offset)}"
     elif c.mode == "fixed":
@@ -189,6 +223,8 @@ def format_camera(c: CameraShot) -> str:
             text += f" look.at{_vec(c.target)}"
         elif c.target_object is not None:
             text += f" look.at object({_quote(c.target_object)})"
+        elif c.subject is not None:
+            text += f" look.at {c.subject}"
     else:
         raise ValueError(f"not a camera mode: {c.mode!r}")
     text += _clauses(c.timing)
@@ -309,7 +345,7 @@ def resolve_cameras(script, timed, res, end: Fraction, objects: Optional[Objects
     out = [TimedCamera(i, c, c.mode, float(start), float(stop), loc_of(c.loc)[0],
                        c.position, (c.offset if c.offset is not None else DEFAULT_OFFSET)
                        if c.mode == "follow" else None, target, c.target_object,
-                       tuple(anchors), float(blend))
+                       tuple(anchors), float(blend), c.subject)
            for i, c, start, stop, anchors, target, blend in spans]
     _check_overlaps(out)
     _check_blends(out)

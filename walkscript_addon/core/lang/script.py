@@ -82,11 +82,16 @@ UNITS = ("f", "s")
 class Anchor:
     """A reference to the scene's timeline, unresolved in the core.
 
-    kind: 'marker' (a timeline marker's time) or 'strip' (a sound/VSE strip).
-    name: the marker or strip name as written (case-sensitive, as Blender's are).
+    kind: 'marker' (a timeline marker's time), 'strip' (a sound/VSE strip) or
+          'character' (another character's times: ``alice.end``, ``bob.line(4).end``,
+          core/lang/cast.py).
+    name: the marker, strip or character name as written (case-sensitive, as Blender's
+          are).
     edge: for strips used with ``at``/``until``: 'start' or 'end' (``at strip("s")`` is
           'start', ``until strip("s")`` is 'end'; ``strip("s").start`` / ``.end`` say it
-          explicitly); for ``during``: 'span'. For markers always 'time'.
+          explicitly); for ``during``: 'span'. For markers always 'time'. For a
+          character: 'start' / 'end' of its whole part (no line) or of its line, 'span'
+          (``during bob.line(4)``).
     offset: seconds added after resolution (``at marker("cue") + 0.5``), or a Quantity
           (``+ 6f``).
     """
@@ -95,6 +100,7 @@ class Anchor:
     edge: str = "time"
     offset: Union[float, Quantity] = 0.0
     loc: Loc = _loc()
+    line: Optional[int] = None      # kind 'character': the line of ``alice.line(4)``
 
 
 Time = Union[float, Quantity, Anchor]
@@ -208,6 +214,28 @@ class Script:
     gestures: Tuple["Gesture", ...] = ()
     # camera commands (core/lang/camera.py): a layer like the gestures
     cameras: Tuple["CameraShot", ...] = ()
+    # several characters (core/lang/cast.py): each with its own commands and gestures
+    # (then ``commands`` and ``gestures`` above are empty; the cameras film the cast)
+    cast: Tuple["Character", ...] = ()
+
+    def member(self, name: str) -> "Character":
+        for c in self.cast:
+            if c.name == name:
+                return c
+        raise KeyError(f"the script has no character {name!r}")
+
+
+@dataclass(frozen=True)
+class Character:
+    """``character alice [height 1.62] [leftfirst|rightfirst]`` and the lines written
+    ``alice: ...``: its own commands and gestures, as a Script of its own."""
+    name: str
+    height: Optional[float] = None        # metres (None: the front end's height)
+    first_foot: Optional[str] = None      # 'left' | 'right' | None (the default)
+    script: Script = Script()
+    loc: Loc = _loc()                     # the 'character' keyword
+    loc_name: Loc = _loc()
+    loc_height: Loc = _loc()
 
 
 # ---------------------------------------------------------------------------------------
@@ -231,7 +259,7 @@ ALL_CLAUSES = ("during", "at", "until", "leftfirst", "rightfirst", "steps", "sty
 MAX_COORD = 10_000.0                    # metres: "beyond 10 km" is an error
 MAX_SECONDS = 1e7                       # about 115 days: far beyond any Blender timeline
 _NON_FINITE = ("nan", "inf", "infinity")
-_PUNCT = "(),.+-"
+_PUNCT = "(),.+-:"
 _NUMBER = re.compile(r"(?:[0-9][0-9.]*|\.[0-9][0-9.]*)(?:[eE][+-]?[0-9]*)?")
 _NUMBER_OK = re.compile(r"(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _SPACE = re.compile(r"[\s\ufeff]+")
@@ -361,6 +389,8 @@ class _LineParser:
         self.i = 0
         # a walk's style clauses, filled by clauses(): name -> (value, keyword token)
         self.style: Dict[str, Tuple[object, _Tok]] = {}
+        # the other characters' times the line refers to (cue()), checked by parse()
+        self.cues: List[Anchor] = []
 
     # -- token helpers ------------------------------------------------------------------
     def peek(self) -> _Tok:
@@ -511,11 +541,80 @@ class _LineParser:
                                     "'at strip(\"s\") + 0.5 until strip(\"s\")'")
         return Anchor(kind, name, "time" if kind == "marker" else edge, offset, kw.loc)
 
+    def is_cue(self) -> bool:
+        """A character's time comes next: a name and a '.' (``alice.end``)."""
+        tok, nxt = self.peek(), self.toks[min(self.i + 1, len(self.toks) - 1)]
+        return tok.kind == "word" and nxt.is_punct(".") and not tok.is_word(
+            "marker", "strip", "turn", "look", "point")
+
+    def cue(self, edge: str) -> Anchor:
+        """Another character's time (core/lang/cast.py): ``alice.start``, ``alice.end``,
+        ``alice.line(4)`` (with at: its start, with until: its end, with during: its span)
+        and ``alice.line(4).start`` / ``.end``; then an optional offset. The name is
+        checked against the cast when the whole script is read."""
+        name_tok = self.take()
+        self.take()                                          # '.'
+        tok = self.take()
+        line = None
+        if tok.is_word("line"):
+            self.expect_punct("(", f"'{name_tok.text}.line'")
+            num = self.take()
+            if num.kind != "num" or num.unit is not None or num.value != int(num.value) \
+                    or num.value < 1:
+                raise self.fail(num, f"expected a line number (1, 2, ...) after "
+                                     f"'{name_tok.text}.line(', found {num.found()}")
+            line = int(num.value)
+            self.expect_punct(")", f"the line number {num.text}")
+            if self.peek().is_punct("."):
+                dot = self.take()
+                if edge == "span":
+                    raise self.fail(dot, f"'during {name_tok.text}.line({line})' is that "
+                                         f"line's whole span; '.start' and '.end' go with "
+                                         f"'at' or 'until'")
+                tok = self.take()
+                if not tok.is_word("start", "end"):
+                    raise self.fail(tok, f"expected 'start' or 'end' after "
+                                         f"'{name_tok.text}.line({line}).', found "
+                                         f"{tok.found()}")
+                edge = tok.value
+        elif tok.is_word("start", "end"):
+            if edge == "span":
+                raise self.fail(tok, f"'during' takes a span: write "
+                                     f"'during {name_tok.text}.line(N)' (that line's start "
+                                     f"and end), or 'at {name_tok.text}.{tok.text}' with a "
+                                     f"duration")
+            edge = tok.value
+        else:
+            raise self.fail(tok, f"expected 'start', 'end' or 'line(N)' after "
+                                 f"'{name_tok.text}.' (another character's times), found "
+                                 f"{tok.found()}")
+        offset = self.offset(edge, f"'during {name_tok.text}.line({line})'")
+        anchor = Anchor("character", name_tok.text, edge, offset, name_tok.loc, line)
+        self.cues.append(anchor)
+        return anchor
+
+    def offset(self, edge: str, span_text: str) -> Union[float, Quantity]:
+        """An optional ``+ off`` / ``- off`` after an anchor (none after a span)."""
+        op = self.peek()
+        if not op.is_punct("+", "-"):
+            return 0.0
+        self.take()
+        nxt = self.peek()
+        if nxt.is_punct("+", "-"):
+            raise self.fail(nxt, f"expected a number after '{op.text}', found {nxt.found()}")
+        value, _, _ = self.seconds(f"'{op.text}'", " (an offset in seconds)", "an offset")
+        if edge == "span":
+            raise self.fail(op, f"an offset cannot follow {span_text}: the span is its own "
+                                f"start and end")
+        return negate(value) if op.value == "-" else value
+
     def time(self, clause: _Tok, edge: str) -> Time:
         """The value after ``at``/``until``: seconds >= 0 or an anchor."""
         tok = self.peek()
         if tok.is_word("marker", "strip"):
             return self.anchor(self.take(), edge)
+        if self.is_cue():
+            return self.cue(edge)
         value, first, text = self.seconds(
             f"'{clause.text}'", " (seconds, or marker(\"name\") / strip(\"name\"))", "a time")
         if magnitude(value) < 0:
@@ -529,6 +628,8 @@ class _LineParser:
         tok = self.peek()
         if tok.is_word("strip"):
             return self.anchor(self.take(), "span")
+        if self.is_cue():
+            return self.cue("span")
         if tok.is_word("marker"):
             raise self.fail(tok, f"expected a number or strip(\"name\") after {after}, found "
                                  f"'marker': a marker is an instant, not a span; use "
@@ -851,56 +952,186 @@ _LONE_TURN = ("a turn on its own needs a duration: expected 'during T' or 'until
               "turn.to(...) with no clauses on the line right after the walk)")
 
 
+class _Part:
+    """The lines read so far of one character (or of the script's one character)."""
+
+    def __init__(self, name: Optional[str] = None):
+        self.name = name
+        self.commands: List[Command] = []
+        self.gestures: list = []
+        self.last_walk_line: Optional[int] = None   # line of its last command if a Walk
+
+    def script(self) -> Script:
+        return Script(tuple(self.commands), tuple(self.gestures))
+
+
+_CAST_WORDS = ("character",)
+
+
+def _read_line(p: _LineParser, kw: _Tok, part: _Part, cameras: list, lineno: int,
+               toks: List[_Tok], n_commands: int) -> None:
+    """One command, gesture or camera line (its keyword ``kw`` taken) into ``part``."""
+    if kw.is_word("walk", "run"):
+        part.commands.append(_parse_walk(p, kw) if kw.value == "walk" else _parse_run(p, kw))
+        part.last_walk_line = lineno
+        return
+    if kw.is_word("turn"):
+        facing, vec_loc, turn = _parse_turn(p, kw)
+        if turn is None and part.last_walk_line == lineno - 1:   # that walk's end facing
+            part.commands[-1] = replace(part.commands[-1], end_facing=facing,
+                                        loc_facing=kw.loc)
+            part.last_walk_line = None
+            return
+        if turn is None or (turn.timing.during is None and turn.timing.until is None):
+            raise p.fail(toks[-1], _LONE_TURN)
+        part.commands.append(turn)
+    elif kw.is_word("wait"):
+        part.commands.append(_parse_wait(p, kw))
+    elif kw.is_word(*GESTURES):
+        from .gestures import parse_gesture
+        part.gestures.append(parse_gesture(p, kw, len(part.commands)))
+    elif kw.is_word("camera"):
+        if part.name is not None:
+            raise p.fail(kw, f"a camera films the scene, not as one character: write "
+                             f"'camera follow {part.name}' on a line of its own")
+        from .camera import parse_camera
+        cameras.append(parse_camera(p, kw, n_commands))
+    else:
+        if kw.kind == "word" and kw.value in ALL_CLAUSES + ("from", "to"):
+            hint = ": a clause goes after its command, on the same line"
+        else:
+            hint = _suggest(kw.text, COMMANDS, 2) if kw.kind == "word" else ""
+        if kw.kind == "word" and not hint:
+            hint = _suggest(kw.text, GESTURES + ("camera", "character"))
+        raise p.fail(kw, "expected a command (walk, run, turn.to, wait or camera) or a "
+                         "gesture (wave, bow, nod, point.at, look.at, talk), found "
+                         f"{kw.found()}{hint}")
+    part.last_walk_line = None
+
+
 def parse(text: str) -> Script:
     """Parse script text. Raises ScriptError (only) on bad input.
 
     Lines are separated by '\\n' (a '\\r' before it is whitespace); one command per line.
+    A script may declare characters (``character alice ...``) and give each line to one
+    (``alice: walk ...``): core/lang/cast.py has the rules.
     """
     if not isinstance(text, str):
         raise TypeError(f"parse() needs a str, got {type(text).__name__}")
-    commands: List[Command] = []
-    gestures: list = []
+    lone = _Part()                      # the lines of a script with no cast
+    cast: Dict[str, Tuple[_Part, _Tok, dict]] = {}   # name -> (its lines, 'character', decl)
     cameras: list = []
-    last_walk_line = None       # line of the previous command if it is a Walk
+    cues: List[Anchor] = []             # the other characters' times the lines refer to
+    first_lone: Optional[_Tok] = None   # the first command or gesture naming no character
     seen: Dict[str, List[_Tok]] = {}    # line text -> its tokens (as read on its first line)
+    n_commands = 0
     for lineno, line in enumerate(text.split("\n"), start=1):
         toks = _line_tokens(line, lineno, seen)
         p = _LineParser(toks)
         kw = p.take()
         if kw.kind == "eol":
             continue
-        if kw.is_word("walk", "run"):
-            commands.append(_parse_walk(p, kw) if kw.value == "walk" else _parse_run(p, kw))
-            last_walk_line = lineno
+        if kw.is_word("character"):
+            name, decl = _parse_character(p, kw, cast)
+            cast[name] = (_Part(name), kw, decl)
             continue
-        if kw.is_word("turn"):
-            facing, vec_loc, turn = _parse_turn(p, kw)
-            if turn is None and last_walk_line == lineno - 1:   # that walk's end facing
-                commands[-1] = replace(commands[-1], end_facing=facing, loc_facing=kw.loc)
-                continue
-            if turn is None or (turn.timing.during is None and turn.timing.until is None):
-                raise p.fail(toks[-1], _LONE_TURN)
-            commands.append(turn)
-        elif kw.is_word("wait"):
-            commands.append(_parse_wait(p, kw))
-        elif kw.is_word(*GESTURES):
-            from .gestures import parse_gesture
-            gestures.append(parse_gesture(p, kw, len(commands)))
-        elif kw.is_word("camera"):
-            from .camera import parse_camera
-            cameras.append(parse_camera(p, kw, len(commands)))
+        part = lone
+        if kw.kind == "word" and p.peek().is_punct(":"):
+            colon = p.take()
+            if kw.text not in cast:
+                raise p.fail(kw, f"'{kw.text}:' names no character: "
+                                 f"{_cast_names(cast)}; declare it first with "
+                                 f"'character {kw.text}'")
+            part = cast[kw.text][0]
+            kw = p.take()
+            if kw.kind == "eol":
+                raise p.fail(kw, f"expected a command or a gesture after '{part.name}:', "
+                                 f"found end of line")
+            if kw.is_word("character"):
+                raise p.fail(kw, f"'character' declares a character on a line of its own, "
+                                 f"not after '{colon.text}'")
+        elif kw.kind == "word" and kw.text in cast:
+            raise p.fail(p.peek(), f"expected ':' after the character name '{kw.text}' "
+                                   f"(write '{kw.text}: {p.peek().text or 'walk'} ...'), "
+                                   f"found {p.peek().found()}")
+        elif not kw.is_word("camera") and first_lone is None:
+            first_lone = kw
+        before = len(part.commands)
+        _read_line(p, kw, part, cameras, lineno, toks, n_commands)
+        n_commands += len(part.commands) - before
+        cues += p.cues
+    if not cast:
+        if cues:
+            raise ScriptError(f"'{cues[0].name}.' names no character: the script declares "
+                              f"none (declare one with 'character {cues[0].name}')",
+                              cues[0].loc.line, cues[0].loc.col)
+        from .camera import check_subjects
+        check_subjects(cameras, ())
+        return Script(tuple(lone.commands), tuple(lone.gestures), tuple(cameras))
+    if first_lone is not None:
+        raise ScriptError(f"this {first_lone.text} names no character, but the script has "
+                          f"a cast ({', '.join(cast)}): write e.g. "
+                          f"'{next(iter(cast))}: {first_lone.text} ...'",
+                          first_lone.line, first_lone.col)
+    for cue in cues:
+        if cue.name not in cast:
+            raise ScriptError(f"'{cue.name}.' names no character: {_cast_names(cast)}",
+                              cue.loc.line, cue.loc.col)
+    from .camera import check_subjects
+    cameras = [replace(c, after=0) for c in check_subjects(cameras, tuple(cast))]
+    members = tuple(Character(name, decl["height"], decl["first_foot"], part.script(),
+                              loc=kw.loc, loc_name=decl["loc_name"],
+                              loc_height=decl["loc_height"])
+                    for name, (part, kw, decl) in cast.items())
+    return Script(cameras=tuple(cameras), cast=members)
+
+
+def _cast_names(cast) -> str:
+    return ("the cast is " + ", ".join(f"'{n}'" for n in cast)) if cast else \
+        "the script declares no characters"
+
+
+_RESERVED = set(COMMANDS + GESTURES + ALL_CLAUSES + UNITS + _NON_FINITE) | {
+    "camera", "character", "from", "to", "via", "along", "curve", "marker", "strip",
+    "object", "markers", "on", "height", "line", "start", "end", "follow", "offset", "blend",
+    "reversed", "left", "right"}
+
+
+def _parse_character(p: _LineParser, kw: _Tok, cast) -> Tuple[str, dict]:
+    """``character NAME [height H] [leftfirst|rightfirst]`` (core/lang/cast.py)."""
+    from ..figure import MAX_HEIGHT, MIN_HEIGHT
+    name_tok = p.take()
+    if name_tok.kind != "word":
+        raise p.fail(name_tok, f"expected a character's name after 'character' (a word such "
+                               f"as alice), found {name_tok.found()}")
+    name = name_tok.text
+    if name.lower() in _RESERVED:
+        raise p.fail(name_tok, f"'{name}' is a word of the script language: a character "
+                               f"needs another name")
+    if name in cast:
+        first = cast[name][1]
+        raise p.fail(name_tok, f"character '{name}' is declared twice (first on line "
+                               f"{first.line})")
+    decl = {"height": None, "first_foot": None, "loc_name": name_tok.loc, "loc_height": None}
+    while True:
+        tok = p.take()
+        if tok.kind == "eol":
+            return name, decl
+        if tok.is_word("height") and decl["loc_height"] is None:
+            value, first, text = p.number("'height'", " (metres)")
+            if not MIN_HEIGHT <= value <= MAX_HEIGHT:
+                raise p.fail(first, f"expected a height from {MIN_HEIGHT:g} to {MAX_HEIGHT:g} m "
+                                    f"(a standing human), found '{text}'")
+            decl["height"], decl["loc_height"] = value, tok.loc
+        elif tok.is_word("leftfirst", "rightfirst") and decl["first_foot"] is None:
+            decl["first_foot"] = tok.value[:-5]
+        elif tok.is_word("height", "leftfirst", "rightfirst"):
+            raise p.fail(tok, f"'{tok.text}' given twice for character '{name}'")
         else:
-            if kw.kind == "word" and kw.value in ALL_CLAUSES + ("from", "to"):
-                hint = ": a clause goes after its command, on the same line"
-            else:
-                hint = _suggest(kw.text, COMMANDS, 2) if kw.kind == "word" else ""
-            if kw.kind == "word" and not hint:
-                hint = _suggest(kw.text, GESTURES + ("camera",))
-            raise p.fail(kw, "expected a command (walk, run, turn.to, wait or camera) or a "
-                             "gesture (wave, bow, nod, point.at, look.at, talk), found "
-                             f"{kw.found()}{hint}")
-        last_walk_line = None
-    return Script(tuple(commands), tuple(gestures), tuple(cameras))
+            hint = _suggest(tok.text, ("height", "leftfirst", "rightfirst")) \
+                if tok.kind == "word" else ""
+            raise p.fail(tok, f"expected 'height H', 'leftfirst', 'rightfirst' or end of line "
+                              f"after 'character {name}', found {tok.found()}{hint}")
 
 
 # ---------------------------------------------------------------------------------------
@@ -929,6 +1160,8 @@ def _quote(name: str) -> str:
 def _time(clause: str, value: Time) -> str:
     if not isinstance(value, Anchor):
         return f"{clause} {written(value)}"
+    if value.kind == "character":
+        return f"{clause} {_cue(clause, value)}"
     default = {"at": "start", "until": "end", "during": "span"}[clause]
     edges = {"marker": ("time",) if clause != "during" else (),
              "strip": ("span",) if clause == "during" else ("start", "end")}
@@ -940,6 +1173,28 @@ def _time(clause: str, value: Time) -> str:
     off = value.offset
     if magnitude(off) != 0.0 and clause == "during":
         raise ValueError(f"cannot write an offset on 'during strip(...)': {value!r}")
+    if magnitude(off) != 0.0 or isinstance(off, Quantity):
+        sign = "-" if magnitude(off) < 0 else "+"
+        text += f" {sign} {written(negate(off) if magnitude(off) < 0 else off)}"
+    return text
+
+
+def _cue(clause: str, value: Anchor) -> str:
+    """Another character's time as written: ``alice.end``, ``bob.line(4).start + 0.5``."""
+    if value.line is None:
+        if value.edge not in ("start", "end") or clause == "during":
+            raise ValueError(f"cannot write {value!r} after '{clause}'")
+        text = f"{value.name}.{value.edge}"
+    else:
+        default = {"at": "start", "until": "end", "during": "span"}[clause]
+        if (value.edge == "span") != (clause == "during"):
+            raise ValueError(f"cannot write {value!r} after '{clause}'")
+        text = f"{value.name}.line({value.line})"
+        if value.edge != default:
+            text += f".{value.edge}"
+    off = value.offset
+    if magnitude(off) != 0.0 and clause == "during":
+        raise ValueError(f"cannot write an offset on a span: {value!r}")
     if magnitude(off) != 0.0 or isinstance(off, Quantity):
         sign = "-" if magnitude(off) < 0 else "+"
         text += f" {sign} {written(negate(off) if magnitude(off) < 0 else off)}"
@@ -964,9 +1219,64 @@ def _style(ws: WalkStyle) -> str:
     return text
 
 
+def _line_of(item) -> Optional[int]:
+    loc = getattr(item, "loc", None)
+    return None if loc is None else loc.line
+
+
+def _member_lines(script: Script) -> List[Optional[int]]:
+    """The lines a character's items were read from, in the order format_script writes
+    them (gestures before the command they come before; a walk's turn.to line after it)."""
+    out: List[Optional[int]] = []
+    pending = sorted(script.gestures, key=lambda g: g.after)
+    for at_index, cmd in enumerate(script.commands + (None,)):
+        while pending and pending[0].after == at_index:
+            out.append(_line_of(pending.pop(0)))
+        if cmd is None:
+            break
+        out.append(_line_of(cmd))
+        if isinstance(cmd, Walk) and cmd.end_facing is not None:
+            out.append(None if cmd.loc_facing is None else cmd.loc_facing.line)
+    return out
+
+
+def _placed(lines: List[Tuple[Optional[int], str]]) -> str:
+    """The lines of a cast script, each on the line it was read from when every line
+    knows it (blank lines between), so that ``alice.line(N)`` still names line N; in the
+    order given otherwise (a script built by hand)."""
+    origins = [o for o, _ in lines]
+    if None in origins or len(set(origins)) != len(origins):
+        return "".join(t + "\n" for _, t in lines)
+    out = [""] * max(origins)
+    for o, t in lines:
+        out[o - 1] = t
+    return "".join(t + "\n" for t in out)
+
+
 def format_script(script: Script) -> str:
     """Canonical text (lower-case keywords, one command per line) that parses back to an
-    equal Script."""
+    equal Script. A cast: its declarations, the cameras, then each character's lines
+    (``alice: walk ...``) in the order of the cast."""
+    if script.cast:
+        if script.commands or script.gestures:
+            raise ValueError("a script with a cast has its commands in its characters")
+        from .camera import format_camera
+        lines: List[Tuple[Optional[int], str]] = []      # (the line it was read from, text)
+        for c in script.cast:
+            text = f"character {c.name}"
+            if c.height is not None:
+                text += f" height {_num(c.height)}"
+            if c.first_foot is not None:
+                text += f" {c.first_foot}first"
+            lines.append((_line_of(c), text))
+        lines += [(_line_of(c), format_camera(c)) for c in script.cameras]
+        for c in script.cast:
+            texts = format_script(c.script).splitlines()
+            origins = _member_lines(c.script)
+            if len(origins) != len(texts):
+                origins = [None] * len(texts)
+            lines += [(o, f"{c.name}: {t}") for o, t in zip(origins, texts)]
+        return _placed(lines)
     lines = []
     from .gestures import format_gesture
     from .camera import format_camera

@@ -188,6 +188,9 @@ def unknown_object(name: str, objects) -> str:
 def anchor_text(clause: str, a: Anchor) -> str:
     """How anchor ``a`` after ``clause`` reads in the script, e.g. 'until strip("s").start'
     (the text TimedCommand.anchors records; the Blender sync panel shows the same)."""
+    if a.kind == "character":
+        from .script import _cue
+        return f"{clause} {_cue(clause, a)}"
     if a.kind == "strip" and a.edge == "end" and clause == "at":
         body = f'strip("{a.name}").end'
     elif a.kind == "strip" and a.edge == "start" and clause == "until":
@@ -212,7 +215,9 @@ def _check_finite(value: float, what: str, loc: Tuple[int, int]) -> float:
 class _Resolver:
     """Anchors and numbers -> exact seconds (Fractions); floats are taken exactly."""
 
-    def __init__(self, markers: Markers, strips: Strips, fps: Optional[float] = None):
+    def __init__(self, markers: Markers, strips: Strips, fps: Optional[float] = None,
+                 cues=None):
+        self.cues = dict(cues or {})       # character name -> lang/cast.CueTimes
         self.markers = dict(markers or {})
         self.strips = dict(strips or {})
         self.fps = None if fps is None else float(fps)
@@ -260,6 +265,16 @@ class _Resolver:
             if a.edge == "span":
                 return Fraction(s), Fraction(e)
             t = Fraction(e if a.edge == "end" else s) + offset
+            return t, t
+        if a.kind == "character":        # another character's times (lang/cast.py)
+            if a.name not in self.cues:
+                raise ScriptError(f"'{a.name}.' names no character resolved before this "
+                                  f"one (lang/cast.py)", *loc)
+            s, e = self.cues[a.name].span(a.line, loc)
+            self.stated = max(self.stated, float(e))
+            if a.edge == "span":
+                return s, e
+            t = (s if a.edge == "start" else e) + offset
             return t, t
         raise ScriptError(f"unknown anchor kind {a.kind!r}: expected marker or strip", *loc)
 
@@ -357,7 +372,7 @@ def _span(cmd: Command, kind: str, prev_end: Fraction, prev_line: Optional[int],
 def resolve(script: Script, figure: Figure = Figure(), markers: Markers | None = None,
             strips: Strips | None = None, default_first_foot: str = "right",
             curves: Curves | None = None, fps: Optional[float] = None,
-            objects=None, audio=None) -> Timeline:
+            objects=None, audio=None, cues=None) -> Timeline:
     """Resolve anchors and sequencing; raise ScriptError for infeasible or contradictory input.
 
     ``curves`` maps curve names to polylines (script coordinates) for ``walk along
@@ -365,13 +380,14 @@ def resolve(script: Script, figure: Figure = Figure(), markers: Markers | None =
     script with frames and no ``fps`` is an error at the first of them). ``objects``
     maps object names to script points, for ``look.at object(...)`` / ``point.at
     object(...)`` (lang/gestures.py); ``audio`` maps sound strip names to their loudness
-    envelopes, for ``talk`` (lang/talk.py). Feasibility of each walk in its time (speed limits)
-    is checked by the planner.
+    envelopes, for ``talk`` (lang/talk.py); ``cues`` maps the names of the characters
+    resolved before this one to their times (lang/cast.py), for ``at alice.end``.
+    Feasibility of each walk in its time (speed limits) is checked by the planner.
     """
     if default_first_foot not in ("left", "right"):
         raise ValueError(f"default_first_foot must be 'left' or 'right', "
                          f"got {default_first_foot!r}")
-    res = _Resolver(markers or {}, strips or {}, fps)
+    res = _Resolver(markers or {}, strips or {}, fps, cues)
     curves = dict(curves or {})
     cmds = tuple(script.commands)
     if not cmds:
