@@ -1,10 +1,20 @@
 """The camera's path: per frame its place, the point it looks at, and its lens, solved
-from the motion of the script's character (docs/language.md, "Camera").
+from the motion of the character each camera command films (docs/language.md, "Camera").
 
 Everything is in script coordinates (metres, X right, Y up, Z toward the viewer), one
-row per frame of the Motion. No bpy.
+row per frame of the (longest) Motion. No bpy.
 
-The subject. The camera aims at the character's centre of mass smoothed by a zero-phase
+The subjects. ``solve_cast`` films a cast: a mapping from a subject key (a character's
+name; None for a script's one character, which ``solve`` films) to a Subject (its Motion,
+Rig and height), each camera command filming ``subjects[camera.subject]`` (lang/camera.py's
+TimedCamera.subject). The motions share one fps and one start (0) but may end at different
+times (each character's at its own last command): the track's frames are the longest
+motion's, and a character whose motion is shorter stands at its last frame afterwards
+(as its Blender action holds its last key). Each subject's smoothed CoM, heading, joints
+and framed points are made once over those frames; each camera command's set-up, and
+the refusals below, use those of the subject it films.
+
+The aim. The camera aims at its subject's centre of mass smoothed by a zero-phase
 critically damped low-pass (two first-order lags of time constant TAU_SUBJECT run
 forward, then the same backward): gain 1 / (1 + (w tau)^2)^2, which leaves 3 % of the
 CoM's sideways sway at the stride frequency (about 1 Hz) and 0.25 % at the step
@@ -25,19 +35,23 @@ Between camera commands the camera holds where the last one left it (before the 
 where the first starts); a camera command starting cuts to its own set-up, or with
 ``blend T`` moves onto it over T s (``_orbit``: round the aim point, quintic smoothstep)
 from the camera before it (that one's set-up going on when it ends right there, else
-where it holds).
+where it holds). The two may film different subjects (a blend from a camera on alice
+onto one on bob): the same interpolation of the two set-ups, the aim moving from one
+character to the other.
 
-Checked here, each a ScriptError at the camera's line: a camera within MIN_CLEARANCE of
-any joint of the body (inside it), the character's head or feet leaving the frame (inside
-a margin of FRAME_MARGIN of the half-frame), and a camera aiming at the character that
-would turn faster than MAX_RATE or MAX_ACCEL (a fixed camera the character walks right
-past).
+Checked here, each a ScriptError at the camera's line, against the subject it films: a
+camera within MIN_CLEARANCE of any joint of that body (inside it), that character's head
+or feet leaving the frame (inside a margin of FRAME_MARGIN of the half-frame) while the
+camera aims at it (not during a blend from a camera filming another subject: the view
+is on its way from one to the other), and a camera that would turn faster than MAX_RATE
+or MAX_ACCEL (a fixed camera the character walks right past). The other cast members are
+not checked: one may walk past, or in front of, a camera filming another.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional, Sequence, Tuple
+from typing import Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -61,7 +75,7 @@ UP = np.array([0.0, 1.0, 0.0])
 
 @dataclass(frozen=True, eq=False)
 class CameraTrack:
-    times: np.ndarray          # (n,) s, the motion's
+    times: np.ndarray          # (n,) s, the (longest) motion's
     position: np.ndarray       # (n, 3) the camera's place
     target: np.ndarray         # (n, 3) the point it looks at
     shot: np.ndarray           # (n,) int: the camera command filming (Timeline.cameras
@@ -183,44 +197,124 @@ def _turned(offset, yaw: np.ndarray) -> np.ndarray:
     return np.stack([ox * c + oz * s, np.full_like(yaw, oy), -ox * s + oz * c], axis=-1)
 
 
+@dataclass(frozen=True, eq=False)
+class Subject:
+    """A cast member the camera can film: its Motion, its Rig and its figure's height."""
+    motion: object             # core/body/motion.Motion
+    rig: Rig
+    height: float
+
+
+@dataclass(frozen=True, eq=False)
+class _Filmed:
+    """A subject's arrays over the track's grid (n frames; after its motion's end its last
+    frame held): every joint, the framed points, the smoothed CoM on the ground, the aim
+    point and the unwrapped heading; its smoothed headings made on demand, once each."""
+    joints: np.ndarray         # (n, J, 3)
+    framed: np.ndarray         # (n, 5, 3)
+    ground: np.ndarray         # (n, 3) the smoothed CoM, y = 0
+    aim: np.ndarray            # (n, 3) ground + AIM_HEIGHT of the height
+    heading: np.ndarray        # (n,) rad
+    dt: float
+    headings: dict             # tau -> the heading low-passed with it
+
+    def smoothed_heading(self, tau: float) -> np.ndarray:
+        if tau not in self.headings:
+            self.headings[tau] = _lowpass(self.heading, tau, self.dt)
+        return self.headings[tau]
+
+
+def _hold(x: np.ndarray, n: int) -> np.ndarray:
+    """``x`` (m, ...) extended to n rows by repeating its last row (itself when m == n)."""
+    x = np.asarray(x, float)
+    if len(x) >= n:
+        return x
+    return np.concatenate([x, np.repeat(x[-1:], n - len(x), axis=0)])
+
+
+def _filmed(subject: Subject, n: int, dt: float) -> _Filmed:
+    motion = subject.motion
+    joints, framed = body_points(subject.rig, motion)
+    # the character stands at its last frame once its motion ends: held before smoothing
+    ground = _lowpass(_hold(motion.com, n), TAU_SUBJECT, dt)
+    ground[:, 1] = 0.0
+    lift = np.array([0.0, AIM_HEIGHT * subject.height, 0.0])
+    return _Filmed(_hold(joints, n), _hold(framed, n), ground, ground + lift,
+                   _hold(_heading(motion), n), dt, {})
+
+
+def _grid(subjects: Mapping[Optional[str], Subject]) -> Tuple[np.ndarray, float]:
+    """The track's times (the longest motion's) and frame step; ValueError for motions
+    that do not share one fps and one start (each a prefix of the longest's times)."""
+    motions = [s.motion for s in subjects.values()]
+    if not motions:
+        raise ValueError("solve_cast: no subjects")
+    fps = {float(m.fps) for m in motions}
+    if len(fps) > 1:
+        raise ValueError(f"solve_cast: the subjects' motions have different fps {sorted(fps)}")
+    t = np.asarray(max(motions, key=lambda m: len(m.times)).times, float)
+    for m in motions:
+        mt = np.asarray(m.times, float)
+        if len(mt) == 0 or not np.allclose(mt, t[:len(mt)], rtol=0.0, atol=1e-9):
+            raise ValueError("solve_cast: the subjects' motions do not share one time grid "
+                             "(one fps, one start)")
+    return t, 1.0 / fps.pop()
+
+
 def solve(timeline, motion, rig: Rig, height: float, aspect: float = ASPECT,
           lens: float = LENS) -> Optional[CameraTrack]:
-    """The camera track of ``timeline.cameras`` over ``motion`` (None when the script has
-    no camera command); ScriptError for a camera the module doc refuses."""
-    cams = tuple(getattr(timeline, "cameras", ()) or ())
+    """The camera track of ``timeline.cameras`` over the script's one character's
+    ``motion`` (None when the script has no camera command); ScriptError for a camera the
+    module doc refuses. Its cameras' subject is None (the one character)."""
+    return solve_cast(tuple(getattr(timeline, "cameras", ()) or ()), float(timeline.end),
+                      {None: Subject(motion, rig, height)}, aspect=aspect, lens=lens)
+
+
+def solve_cast(cameras: Sequence, end: float, subjects: Mapping[Optional[str], Subject],
+               aspect: float = ASPECT, lens: float = LENS) -> Optional[CameraTrack]:
+    """The camera track of ``cameras`` (lang/camera.TimedCamera) over a scene ending at
+    ``end`` s, each camera filming ``subjects[camera.subject]`` (a character's name, or None
+    for a script's one character); None when there is no camera. The track's frames are
+    the longest motion's. ScriptError for a camera the module doc refuses; ValueError for
+    a camera whose subject is not in ``subjects`` (the grammar refuses unknown names before
+    this) or motions not on one time grid."""
+    cams = tuple(cameras or ())
     if not cams:
         return None
-    t = np.asarray(motion.times, float)
+    for c in cams:
+        if c.subject not in subjects:
+            raise ValueError(f"camera {c.index} (line {c.line}) films {c.subject!r}, not a "
+                             f"subject given (known: {sorted(map(repr, subjects))})")
+    t, dt = _grid(subjects)
     n = len(t)
-    dt = 1.0 / float(motion.fps)
-    joints, framed = body_points(rig, motion)
-    subject = _lowpass(np.asarray(motion.com, float), TAU_SUBJECT, dt)
-    subject[:, 1] = 0.0
-    lift = np.array([0.0, AIM_HEIGHT * height, 0.0])
-    aim = subject + lift
-    heading = _heading(motion)
+    filmed = {}                           # id(Subject) -> _Filmed, each made once
+    for c in cams:
+        s = subjects[c.subject]
+        if id(s) not in filmed:
+            filmed[id(s)] = _filmed(s, n, dt)
     position = np.empty((n, 3))
     target = np.empty((n, 3))
-    aims = np.zeros(n, dtype=bool)         # the camera aims at the character at that frame
+    aims = np.zeros(n, dtype=bool)         # the camera aims at its subject at that frame
     shot = np.full(n, -1, dtype=int)
     spans = []
     for c in sorted(cams, key=lambda c: (c.start, c.index)):
         i0 = int(np.searchsorted(t, c.start - 1e-9))
         # (a camera filming to the script's end films its last frame too, which may lie
         # just after the end: Motion's frames)
-        i1 = n if c.end >= float(timeline.end) - 1e-9 else int(np.searchsorted(t, c.end - 1e-9))
+        i1 = n if c.end >= float(end) - 1e-9 else int(np.searchsorted(t, c.end - 1e-9))
         spans.append((c, i0, max(i1, i0 + 1)))
-    prev = None                           # (camera, i1, its rule over every frame)
+    prev = None                           # (camera, i1, its rule over every frame, its subject)
     for c, i0, i1 in spans:
         sl = slice(i0, i1)
+        f = filmed[id(subjects[c.subject])]
         if c.mode == "follow":
             for tau in HEADING_TAUS:      # the first heading filter that keeps the bounds
-                p_rule = subject + _turned(c.offset, _lowpass(heading, tau, dt))
-                if _within(*angular_rates(_unit(aim[sl] - p_rule[sl]), dt)):
+                p_rule = f.ground + _turned(c.offset, f.smoothed_heading(tau))
+                if _within(*angular_rates(_unit(f.aim[sl] - p_rule[sl]), dt)):
                     break
-            rule = (p_rule, aim, True)
+            rule = (p_rule, f.aim, True)
         elif c.target is None:
-            rule = (np.broadcast_to(np.asarray(c.position, float), (n, 3)), aim, True)
+            rule = (np.broadcast_to(np.asarray(c.position, float), (n, 3)), f.aim, True)
         else:
             rule = (np.broadcast_to(np.asarray(c.position, float), (n, 3)),
                     np.broadcast_to(np.asarray(c.target, float), (n, 3)), False)
@@ -230,9 +324,11 @@ def solve(timeline, motion, rig: Rig, height: float, aspect: float = ASPECT,
             nb = min(i1, int(np.searchsorted(t, c.start + c.blend - 1e-9))) - i0
         if nb > 0:
             bl = slice(i0, i0 + nb)
-            pc, p_i1, p_rule3 = prev
+            pc, p_i1, p_rule3, p_f = prev
             if p_i1 == i0:                # it ends here: its set-up goes on through the blend
-                p_from, t_from, a_from = p_rule3[0][bl], p_rule3[1][bl], p_rule3[2]
+                p_from, t_from = p_rule3[0][bl], p_rule3[1][bl]
+                # (aiming at this camera's subject all the way only if that one did too)
+                a_from = p_rule3[2] and p_f is f
             else:                         # from where it holds
                 p_from = np.broadcast_to(position[p_i1 - 1], (nb, 3))
                 t_from = np.broadcast_to(target[p_i1 - 1], (nb, 3))
@@ -241,12 +337,13 @@ def solve(timeline, motion, rig: Rig, height: float, aspect: float = ASPECT,
             position[bl], target[bl] = _orbit(p_from, t_from, position[bl], target[bl], w)
             aims[bl] = aims[bl] & a_from
         shot[sl] = c.index
-        _check(c, sl, nb, t, dt, position, target, aims, joints, framed, lens, aspect, cams)
+        _check(c, sl, nb, t, dt, position, target, aims, f.joints, f.framed, lens, aspect,
+               cams)
         # hold between this command and the next
         nxt = [s for s in spans if s[1] >= i1]
         stop = nxt[0][1] if nxt else n
         position[i1:stop], target[i1:stop] = position[i1 - 1], target[i1 - 1]
-        prev = (c, i1, rule)
+        prev = (c, i1, rule, f)
     first = spans[0][1]
     position[:first], target[:first] = position[first], target[first]
     return CameraTrack(t, position, target, shot, cams, lens=lens, aspect=aspect)
