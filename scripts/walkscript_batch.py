@@ -73,7 +73,10 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--height", type=float, default=1.70, help="figure height in metres (1.70)")
     ap.add_argument("--fps", type=float, default=None,
                     help="frame rate to set on the scene (default: the scene's, 24 for a new one)")
-    ap.add_argument("--name", default="walker", help="character name (walker)")
+    ap.add_argument("--name", default="walker",
+                    help="character name (walker); for a script with several characters "
+                         "the one whose outputs (plan, exports, preview) are written (the "
+                         "first declared when the script has no character of that name)")
     ap.add_argument("--first-foot", choices=("left", "right"), default="right")
     ap.add_argument("--target", metavar="OBJECT", default="",
                     help="an armature object of the .blend that performs the walk")
@@ -179,7 +182,14 @@ def run(args) -> int:
         print(f"{source}:{err.line}:{err.col}: {err.message}", file=sys.stderr)
         return 2
     gen = result.generated
-    print(f"walkscript: {args.name}: {len(gen.timeline.commands)} command(s), "
+    if gen.inputs.character:        # a cast: every character was made; the outputs are this one's
+        from walkscript_addon.blender import character
+        for obj in character.characters(scene):
+            member = character.stored_inputs(obj)
+            if member is not None and member.text == gen.inputs.text and member.character:
+                print(f"walkscript: cast member {member.character}: armature {obj.name}")
+    who = gen.inputs.character or args.name
+    print(f"walkscript: {who}: {len(gen.timeline.commands)} command(s), "
           f"{len(gen.plan.footprints)} footprints, frames {scene.frame_start}.."
           f"{result.frame_end:.6g} at {gen.motion.fps:.6g} fps")
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..core.body.rig import load_rig
 from ..core.errors import InputError
-from ..core.pipeline import Generated, generate
+from ..core.pipeline import Generated, figure_of, generate
 from ..core.plan.edits import FIELDS, edit_between
 from . import armature, character, footprints, keyframes, nla_layers, stage
 from .scene_time import seconds_to_frame
@@ -155,7 +155,7 @@ def apply_edits(obj, scene, overrides, *, perf=None, report=None) -> Update:
         channels = target.channels(perf, stage.placed_for_performer(gen.motion, stage_obj))
         constants = target.property_keys(perf)
     else:
-        rig = _rig(inputs.height)
+        rig = _rig(figure_of(inputs).height)
         gen = generate(inputs, rig=rig, first_frame=scene.frame_start)
         channels = armature.motion_channels(rig, gen.motion)
         constants = ()

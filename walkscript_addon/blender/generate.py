@@ -23,7 +23,7 @@ import numpy as np
 from ..core.body.rig import load_rig
 from ..core.errors import ScriptError
 from ..core.inputs import GenerateInputs
-from ..core.pipeline import Generated, generate
+from ..core.pipeline import CastGenerated, Generated, generate
 from . import armature, camera, character, footprints, keyframes, nla_layers, sound, stage
 from .scene_time import (scene_curves, scene_fps, scene_objects, script_curve_names,
                          script_object_names, seconds_to_frame, timeline_inputs)
@@ -141,55 +141,163 @@ def generate_walk(scene_or_context, inputs: Union[GenerateInputs, str], *,
     elif fields:
         inputs = inputs.replace(**fields)
     inputs = inputs.with_timeline(fps=scene_fps(scene))
+    if _has_cast(inputs.text):
+        result = generate_cast(context, scene, inputs, report)
+        wanted = inputs.character or name
+        return next((m for m in result.members if m.generated.inputs.character == wanted),
+                    result.members[0])
     stage_obj = stage.find(scene, inputs.stage, name, inputs.performer)
     if inputs.performer:
         return _perform_on_target(context, scene, inputs, name, report, stage_obj)
     gen = generate(inputs, first_frame=scene.frame_start)
-    rig = load_rig(inputs.height)
-    motion = gen.motion
-    channels = armature.motion_channels(rig, motion)
-    frames = seconds_to_frame(scene, np.asarray(motion.times, dtype=float))
-    rows = schedule(gen, scene)
-    cam_track = camera_track(gen, rig, inputs.height, scene)
+    built = _Built(name, gen, scene)
+    cam_track = camera_track(gen, built.rig, built.rig.height, scene)
 
-    # ---- replace the character (its armature object and walk action are kept) ----
     _object_mode(context)
-    kept = stage.keep(name, scene)       # the user's transform of the character
-    character.release_performers(name)   # a user armature that performed this character
-    previous = character.built_armature(name, scene)
-    character.remove(name, keep=(previous, nla_layers.walk_action_of(name)))
-
-    try:
-        coll, fp_coll = _new_collections(scene, name)
-
-        arm_obj = armature.build(context, name, rig, coll, reuse=previous)
-        armature.check_rest(arm_obj, rig)
-        armature.build_body(name, rig, arm_obj, coll)
-
-        action, bag = nla_layers.prepare_walk(arm_obj, name)
-        keyframes.write_channels(bag, frames, channels)
-        nla_layers.place_walk(arm_obj, name, action)
-
-        fps_objs = footprints.build(name, gen.plan, rig, scene, fp_coll, arm_obj)
-        stage.place(arm_obj, stage_obj, kept)
-        camera.build(name, cam_track, scene, coll, arm_obj, frames)
-
-        character.store_inputs(arm_obj, inputs)
-        arm_obj[character.SCHEDULE_KEY] = json.dumps(rows)
-    except Exception:
-        # never leave a half-built character behind (its old version is already gone;
-        # in the UI, undo brings it back)
-        character.remove(name)
-        raise
-
-    end_frame = _extend_frame_range(context, scene, gen, frames)
+    result = _replace_figure(context, scene, built, stage_obj, cam_track)
+    end_frame = _extend_frame_range(context, scene, gen, built.frames)
+    result.frame_end = end_frame
 
     if report is not None:
         steps = len(gen.plan.footprints)
         report({'INFO'}, f"{name}: {len(gen.timeline.commands)} command(s), {steps} footprints, "
                          f"frames {scene.frame_start}..{end_frame:.6g}")
+    return result
+
+
+class _Built:
+    """Everything one built-in figure's character keys, made before the scene is
+    touched: its rig, its channels, their frames and its schedule rows."""
+
+    def __init__(self, name: str, gen: Generated, scene):
+        self.name, self.gen = name, gen
+        self.rig = load_rig(gen.plan.figure.height)
+        self.channels = armature.motion_channels(self.rig, gen.motion)
+        self.frames = seconds_to_frame(scene, np.asarray(gen.motion.times, dtype=float))
+        self.rows = schedule(gen, scene)
+
+
+def _replace_figure(context, scene, built: _Built, stage_obj, cam_track,
+                    camera_owner: Optional[str] = None) -> WalkResult:
+    """Replace character ``built.name``'s generated data with ``built`` (its armature object
+    and walk action kept, see the module doc); its camera when ``cam_track`` is given."""
+    name, gen, inputs = built.name, built.gen, built.gen.inputs
+    kept = stage.keep(name, scene)       # the user's transform of the character
+    character.release_performers(name)   # a user armature that performed this character
+    previous = character.built_armature(name, scene)
+    character.remove(name, keep=(previous, nla_layers.walk_action_of(name)))
+    try:
+        coll, fp_coll = _new_collections(scene, name)
+
+        arm_obj = armature.build(context, name, built.rig, coll, reuse=previous)
+        armature.check_rest(arm_obj, built.rig)
+        armature.build_body(name, built.rig, arm_obj, coll)
+
+        action, bag = nla_layers.prepare_walk(arm_obj, name)
+        keyframes.write_channels(bag, built.frames, built.channels)
+        nla_layers.place_walk(arm_obj, name, action)
+
+        fps_objs = footprints.build(name, gen.plan, built.rig, scene, fp_coll, arm_obj)
+        stage.place(arm_obj, stage_obj, kept)
+        camera.build(name, cam_track, scene, coll, arm_obj, built.frames)
+
+        character.store_inputs(arm_obj, inputs)
+        arm_obj[character.SCHEDULE_KEY] = json.dumps(built.rows)
+    except Exception:
+        # never leave a half-built character behind (its old version is already gone;
+        # in the UI, undo brings it back)
+        character.remove(name)
+        raise
     return WalkResult(arm_obj, gen, action, coll, fps_objs, float(scene.frame_start),
-                      end_frame, rows)
+                      float(seconds_to_frame(scene, gen.timeline.end)), built.rows)
+
+
+def _has_cast(text: str) -> bool:
+    """Whether ``text`` declares characters (a quick look first: most scripts do not)."""
+    if "character" not in text.lower():
+        return False
+    from ..core.lang.script import parse
+    return bool(parse(text).cast)
+
+
+@dataclass
+class CastResult:
+    members: List[WalkResult]          # in the order of the cast's declarations
+    camera: Optional[bpy.types.Object]
+    cast: "CastGenerated"
+    frame_end: float
+
+
+CAST_CAMERA_OWNER = "cast"             # the owner tag of a cast's scene camera
+
+
+def generate_cast(context, scene, inputs: GenerateInputs, report: Optional[Report] = None
+                  ) -> CastResult:
+    """Every character of a cast script (core/lang/cast.py), each a built-in figure of
+    its own named after it (collection, armature, walk action, footprints, schedule,
+    stored inputs naming it), and the cameras of the script as one scene camera
+    ``cast.camera``. The whole cast is made again whichever member asks (its characters'
+    times hang on each other); each member keeps the footprint edits stored on it.
+    Everything that can fail runs before the scene changes."""
+    from ..core.body.camera_path import Subject, solve_cast
+    from ..core.pipeline import generate_cast as core_cast
+    if inputs.performer:
+        raise ScriptError("this script has several characters, and each walks a built-in "
+                          "figure: set Performer to the built-in figure (a user armature "
+                          "per character is not built yet)", 1, 1)
+    names = [c.name for c in _cast_of(inputs.text)]
+    edits = {}
+    for n in names:
+        stored = character.stored_inputs(character.built_armature(n, scene))
+        if stored is not None and stored.character == n:
+            edits[n] = stored.overrides
+    if inputs.character:
+        edits[inputs.character] = inputs.overrides
+    stage_obj = None
+    for n in names:
+        stage_obj = stage.find(scene, inputs.stage, n, "")
+    cast = core_cast(inputs.replace(character="", overrides=()), edits=edits,
+                     first_frame=scene.frame_start)
+    built = [_Built(g.inputs.character, g, scene) for g in cast.members]
+    track = None
+    if cast.timeline.cameras:
+        subjects = {b.name: Subject(b.gen.motion, b.rig, b.rig.height) for b in built}
+        track = solve_cast(cast.timeline.cameras, cast.timeline.end, subjects,
+                           aspect=camera.scene_aspect(scene))
+
+    _object_mode(context)
+    character.remove(CAST_CAMERA_OWNER)
+    members = []
+    try:
+        for b in built:
+            members.append(_replace_figure(context, scene, b, stage_obj, None))
+        cam_obj = None
+        if track is not None:
+            coll = character.tag(bpy.data.collections.new(CAST_CAMERA_OWNER),
+                                 CAST_CAMERA_OWNER, "collection")
+            scene.collection.children.link(coll)
+            cam_obj = camera.build(CAST_CAMERA_OWNER, track, scene, coll, stage_obj,
+                                   seconds_to_frame(scene, np.asarray(track.times, float)))
+    except Exception:
+        for b in built:
+            character.remove(b.name)
+        character.remove(CAST_CAMERA_OWNER)
+        raise
+    last = max(built, key=lambda b: float(b.frames[-1]))
+    end_frame = _extend_frame_range(context, scene, last.gen, last.frames)
+    for m in members:
+        m.frame_end = end_frame
+    if report is not None:
+        report({'INFO'}, f"cast of {len(built)}: " + "; ".join(
+            f"{b.name} {len(b.gen.timeline.commands)} command(s), "
+            f"{len(b.gen.plan.footprints)} footprints" for b in built)
+            + f"; frames {scene.frame_start}..{end_frame:.6g}")
+    return CastResult(members, cam_obj, cast, end_frame)
+
+
+def _cast_of(text: str):
+    from ..core.lang.script import parse
+    return parse(text).cast
 
 
 def _object_mode(context) -> None:

@@ -73,17 +73,14 @@ ASK_FRAMES = 20_000
 def frames_after_resync(obj, scene) -> float:
     """How many frames ``obj``'s walk would have with the scene's current anchors (the
     timeline only: parse and resolve, no plan or motion)."""
-    from ..core.figure import Figure
-    from ..core.lang.script import parse
-    from ..core.lang.timeline import resolve
+    from ..core.pipeline import timeline_of
     from . import sound
     from .scene_time import scene_fps, timeline_inputs
     inputs = sync.stored_inputs(obj)
     markers, strips = timeline_inputs(scene, inputs.text)
-    tl = resolve(parse(inputs.text), Figure(inputs.height), markers, strips,
-                 inputs.first_foot, inputs.curves, fps=scene_fps(scene),
-                 objects=inputs.objects,
-                 audio={**inputs.audio, **sound.scene_audio(scene, inputs.text)})
+    tl = timeline_of(inputs.with_timeline(
+        markers, strips, fps=scene_fps(scene),
+        audio={**inputs.audio, **sound.scene_audio(scene, inputs.text)}))
     return tl.end * scene_fps(scene)
 
 

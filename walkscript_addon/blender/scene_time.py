@@ -188,10 +188,10 @@ def script_object_names(script: Union[str, Script]) -> Tuple[str, ...]:
             script = parse(script)
         except ScriptError:
             return ()
-    return tuple(dict.fromkeys([g.target_object for g in script.gestures
-                                if g.target_object is not None]
-                               + [c.target_object for c in getattr(script, "cameras", ())
-                                  if c.target_object is not None]))
+    return tuple(dict.fromkeys([g.target_object for part in script.parts()
+                                for g in part.gestures if g.target_object is not None]
+                               + [c.target_object for part in script.parts()
+                                  for c in part.cameras if c.target_object is not None]))
 
 
 def script_curve_names(script: Union[str, Script]) -> Tuple[str, ...]:
@@ -200,7 +200,8 @@ def script_curve_names(script: Union[str, Script]) -> Tuple[str, ...]:
             script = parse(script)
         except ScriptError:
             return ()
-    return tuple(dict.fromkeys(c.curve.name for c in script.commands
+    return tuple(dict.fromkeys(c.curve.name for part in script.parts()
+                               for c in part.commands
                                if getattr(c, "curve", None) is not None))
 
 

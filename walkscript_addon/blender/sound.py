@@ -35,8 +35,9 @@ def talk_strip_names(script: Union[str, Script]):
             script = parse(script)
         except ScriptError:
             return ()
-    return tuple(dict.fromkeys(n for n in (audio_strip(g)[0] for g in script.gestures
-                                           if g.kind == "talk") if n is not None))
+    return tuple(dict.fromkeys(n for n in (audio_strip(g)[0] for part in script.parts()
+                                           for g in part.gestures if g.kind == "talk")
+                               if n is not None))
 
 
 def scene_audio(scene, script: Union[str, Script]) -> Dict[str, Union[Envelope, str]]:

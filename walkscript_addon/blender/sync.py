@@ -84,16 +84,17 @@ def _fmt_times(ts, scene, sep: str) -> str:
 
 
 # parse cache: stored text -> references (parsing on every depsgraph update would be waste)
-_refs_cache: Dict[str, List[AnchorRef]] = {}
+_refs_cache: Dict[tuple, List[AnchorRef]] = {}
 
 
-def references_of_text(text: str) -> List[AnchorRef]:
-    refs = _refs_cache.get(text)
+def references_of_text(text: str, character: str = "") -> List[AnchorRef]:
+    """The references of ``text`` (of its ``character`` for a cast: lang/anchors.py)."""
+    refs = _refs_cache.get((text, character))
     if refs is None:
-        refs = script_references(parse(text))
+        refs = script_references(parse(text), character)
         if len(_refs_cache) > 64:
             _refs_cache.clear()
-        _refs_cache[text] = refs
+        _refs_cache[(text, character)] = refs
     return refs
 
 
@@ -165,7 +166,7 @@ def moved_anchors(obj, scene) -> List[MovedAnchor]:
     if inputs is None:
         return []
     out = whole_walk_changes(obj, scene)
-    refs = references_of_text(inputs.text)
+    refs = references_of_text(inputs.text, inputs.character)
     if not refs:
         return out
     new_m, new_s = scene_markers(scene), scene_strips(scene)

@@ -3,7 +3,8 @@
     python -m walkscript_addon.core [--debug] plan FILE [--json] [--height H] [--fps F]
                                               [--markers JSON] [--strips JSON]
                                               [--curves JSON] [--objects JSON]
-                                              [--first-foot left|right] [-o OUT]
+                                              [--first-foot left|right]
+                                              [--character NAME] [-o OUT]
 
 FILE is a .walk script ('-' reads standard input). --markers and --strips take JSON text
 or the path of a .json file: markers as {"name": seconds}, strips as
@@ -14,7 +15,10 @@ start) or {"name": {"start": s, "end": e, "sound": "voice.wav", "trim": 0.0,
 the .json file's folder, else the working directory), --curves as
 {"name": [[x, y, z], ...]} (a curve's polyline in script coordinates, for
 ``walk along curve("name")``), --objects as {"name": [x, y, z]} (an object's place in
-script coordinates, for ``look.at object("name")``). Without --json a table is
+script coordinates, for ``look.at object("name")``). A script with several characters
+(docs/language.md, "Several characters") prints the plan of the one --character names
+(every character is still resolved and planned: its anchors and the room check need
+them). Without --json a table is
 printed. A script error prints ``FILE: line L, col C: message`` on stderr and exits with
 status 2; anything else that goes wrong (a bad option, an unreadable or non-UTF-8 file,
 an output that cannot be written: checked before any work, written all-or-nothing)
@@ -239,9 +243,20 @@ def _plan_command(args) -> int:
     objects = _json_arg(args.objects, "objects")
     try:
         script = parse(text)
-        timeline = resolve(script, figure, markers, strips, args.first_foot, curves,
-                           args.fps, objects, audio)
-        plan = plan_footsteps(timeline, figure)
+        if script.cast or args.character:   # several characters: the one asked for
+            if script.cast and not args.character:
+                raise InputError(f"{name} has several characters "
+                                 f"({', '.join(c.name for c in script.cast)}): choose one "
+                                 f"with --character NAME")
+            from .pipeline import generate
+            plan = generate(text, height=args.height, first_foot=args.first_foot,
+                            fps=args.fps, markers=markers, strips=strips, curves=curves,
+                            objects=objects, audio=audio, character=args.character,
+                            with_motion=False).plan
+        else:
+            timeline = resolve(script, figure, markers, strips, args.first_foot, curves,
+                               args.fps, objects, audio)
+            plan = plan_footsteps(timeline, figure)
     except ScriptError as err:
         raise _Located(name, err) from None
     if args.json:
@@ -294,6 +309,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--first-foot", choices=("left", "right"), default="right",
                    help="foot that moves first when a walk does not say (default right); a turn "
                         "without its own foot opens with the foot on its turning side")
+    p.add_argument("--character", default="",
+                   help="for a script with several characters: the one whose plan to print")
     p.add_argument("-o", "--output", help="write to this file instead of standard output")
     p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                    help="print the traceback of an unexpected error")

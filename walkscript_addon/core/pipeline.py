@@ -54,9 +54,9 @@ def generate(inputs: Union[GenerateInputs, str], *, with_motion: bool = True,
                              only=inputs.character, figure=figure, rig=rig, script=script)
         return cast.member(inputs.character)
     if inputs.character:
-        raise ScriptError(f"the script declares no characters, so it has no "
-                          f"'{inputs.character}' (a script with one character names none)",
-                          1, 1)
+        from .errors import InputError
+        raise InputError(f"the script declares no characters, so it has no "
+                         f"'{inputs.character}' (a script with one character names none)")
     from .plan.planner import plan_footsteps
     figure = figure if figure is not None else Figure(inputs.height)
     timeline = resolve(script, figure, inputs.markers, inputs.strips, inputs.first_foot,
@@ -69,6 +69,32 @@ def generate(inputs: Union[GenerateInputs, str], *, with_motion: bool = True,
         plan = apply_edits(plan, inputs.overrides)
     motion = _motion(plan, inputs, rig) if with_motion else None
     return Generated(inputs, script, timeline, plan, motion)
+
+
+def figure_of(inputs: GenerateInputs) -> Figure:
+    """The built-in figure ``inputs`` walk: a cast member's own (its ``height``), else the
+    inputs' height."""
+    if inputs.character:
+        script = parse(inputs.text)
+        if script.cast and inputs.character in [c.name for c in script.cast]:
+            return member_figure(script.member(inputs.character), inputs)
+    return Figure(inputs.height)
+
+
+def timeline_of(inputs: GenerateInputs, figure: Optional[Figure] = None) -> Timeline:
+    """The Timeline of ``inputs`` alone (parse and resolve: no plan, no motion); for a cast
+    the one of ``inputs.character``, the others resolved for its anchors."""
+    script = parse(inputs.text)
+    if script.cast:
+        from .lang.cast import resolve_cast
+        figures = {c.name: (figure if figure is not None and c.name == inputs.character
+                            else member_figure(c, inputs)) for c in script.cast}
+        return resolve_cast(script, figures, inputs.markers, inputs.strips,
+                            inputs.first_foot, inputs.curves, inputs.fps, inputs.objects,
+                            inputs.audio).timeline(inputs.character)
+    return resolve(script, figure if figure is not None else Figure(inputs.height),
+                   inputs.markers, inputs.strips, inputs.first_foot, inputs.curves,
+                   inputs.fps, inputs.objects, inputs.audio)
 
 
 def _motion(plan, inputs: GenerateInputs, rig):
@@ -128,8 +154,9 @@ def generate_cast(inputs: Union[GenerateInputs, str], *, with_motion: bool = Tru
         raise ValueError("generate_cast needs a script with characters ('character ...')")
     names = [c.name for c in script.cast]
     if only is not None and only not in names:
-        raise ScriptError(f"the script has no character '{only}': its cast is "
-                          f"{', '.join(names)}", 1, 1)
+        from .errors import InputError
+        raise InputError(f"the script has no character '{only}': its cast is "
+                         f"{', '.join(names)}")
     edits = dict(edits or {})
     if inputs.character and inputs.overrides:
         edits[inputs.character] = inputs.overrides

@@ -12,6 +12,8 @@ Thin: reads the script through the core's parser, changes nothing.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 from typing import List, Optional, Tuple
 
 from ..core.errors import ScriptError
@@ -70,9 +72,13 @@ def script_notes(text: Optional[str], first_foot: str) -> List[Tuple[str, str]]:
 
 
 def _notes(script, first_foot: str) -> List[Tuple[str, str]]:
-    if not script.commands:
+    if not any(part.commands for part in script.parts()):
         return [('INFO', NO_COMMANDS)]
-    walks = [c for c in script.commands if isinstance(c, Walk)]
+    if script.cast:           # each character's walks (its own first foot overrides too)
+        walks = [replace(c, first_foot=c.first_foot or m.first_foot)
+                 for m in script.cast for c in m.script.commands if isinstance(c, Walk)]
+    else:
+        walks = [c for c in script.commands if isinstance(c, Walk)]
     if not walks:
         return []
     own = [w for w in walks if w.first_foot is not None]

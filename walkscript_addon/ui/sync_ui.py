@@ -15,9 +15,7 @@ from dataclasses import dataclass
 from typing import List, Tuple
 
 from ..core.errors import one_line
-from ..core.figure import Figure
-from ..core.lang.script import parse
-from ..core.lang.timeline import resolve
+from ..core.pipeline import timeline_of
 from ..blender import character, live_sync, sync
 from ..blender.scene_time import seconds_to_frame
 
@@ -45,16 +43,14 @@ def command_rows(obj, scene) -> List[CommandRow]:
     inputs = sync.stored_inputs(obj)
     if inputs is None:
         return []
-    refs = sync.references_of_text(inputs.text)
+    refs = sync.references_of_text(inputs.text, inputs.character)
     moved = sync.moved_anchors(obj, scene)
     schedule = character.schedule_of(obj)
     if schedule:
         spans = [(int(r["index"]), str(r["kind"]), int(r["line"]),
                   float(r["start_frame"]), float(r["end_frame"])) for r in schedule]
     else:
-        timeline = resolve(parse(inputs.text), Figure(inputs.height), inputs.markers,
-                           inputs.strips, inputs.first_foot, inputs.curves, inputs.fps,
-                           inputs.objects)
+        timeline = timeline_of(inputs)
         spans = [(tc.index, tc.kind, tc.line, seconds_to_frame(scene, tc.start),
                   seconds_to_frame(scene, tc.end)) for tc in timeline.commands]
         first = len(timeline.commands)      # gestures after the commands (generate.schedule)

@@ -64,8 +64,18 @@ def _object_ref(index: int, item, default_line: int, text: str) -> AnchorRef:
     return AnchorRef(index, line, "target", "object", item.target_object, text, col, "place")
 
 
-def script_references(script: Script) -> List[AnchorRef]:
-    """Every timeline reference of ``script``, in command order."""
+def script_references(script: Script, character: str = "") -> List[AnchorRef]:
+    """Every timeline reference of ``script``, in command order. For a cast
+    (lang/cast.py): those of ``character``'s script (numbered as its schedule is), then
+    the scene cameras' (command -1: no character's row); every character's when
+    ``character`` is ""."""
+    if script.cast:
+        members = [c for c in script.cast if c.name == character] if character else \
+            list(script.cast)
+        refs = [r for c in members for r in script_references(c.script)]
+        refs += [AnchorRef(-1, *_tail(r)) for r in
+                 script_references(Script(cameras=script.cameras))]
+        return refs
     refs: List[AnchorRef] = []
     for i, cmd in enumerate(script.commands):
         cmd_line = location_of(cmd)[0]
@@ -110,6 +120,10 @@ def script_references(script: Script) -> List[AnchorRef]:
             refs.append(_object_ref(first + k, c, c_line,
                                     f'look.at object("{c.target_object}")'))
     return refs
+
+
+def _tail(ref: AnchorRef) -> tuple:
+    return (ref.line, ref.clause, ref.kind, ref.name, ref.text, ref.col, ref.edge)
 
 
 AnchorValue = Union[None, float, Tuple[float, float], Tuple[float, ...]]

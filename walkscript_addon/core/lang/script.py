@@ -218,6 +218,13 @@ class Script:
     # (then ``commands`` and ``gestures`` above are empty; the cameras film the cast)
     cast: Tuple["Character", ...] = ()
 
+    def parts(self) -> Tuple["Script", ...]:
+        """The scripts holding this script's commands, gestures and cameras: itself, or
+        for a cast its characters' scripts and one of the scene's cameras."""
+        if not self.cast:
+            return (self,)
+        return tuple(c.script for c in self.cast) + (Script(cameras=self.cameras),)
+
     def member(self, name: str) -> "Character":
         for c in self.cast:
             if c.name == name:
