@@ -805,6 +805,83 @@ def plot_camera(gen, height: float, path: str) -> str:
     return path
 
 
+CAST_SCENE = """\
+character alice height 1.62 leftfirst
+character bob height 1.80
+alice: walk from(-5,0,0) to(5,0,0) during 10
+alice: wave during 2
+bob: walk from(0,0,-5) to(0,0,5) at alice.line(3).end - 4 during 8
+"""
+
+
+def plot_cast(text: str, path: str, height: float = 1.70, fps: float = 30.0) -> str:
+    """cast.png for a script with several characters: on the left each character's
+    footprints and ground centre (core/plan/clearance.centre_track) in its own colour;
+    on the right the distance between every two characters' centres over time against
+    what their bodies need (the sum of their body radii). Drawn also for a cast the room
+    check refuses (planned without it), to see where; returns the check's message or ""."""
+    from walkscript_addon.core.inputs import GenerateInputs
+    from walkscript_addon.core.lang.cast import resolve_cast
+    from walkscript_addon.core.lang.script import parse
+    from walkscript_addon.core.pipeline import member_figure
+    from walkscript_addon.core.plan import clearance
+    from walkscript_addon.core.plan.planner import plan_footsteps
+    inputs = GenerateInputs(text, height=height, fps=fps)
+    script = parse(text)
+    figures = {c.name: member_figure(c, inputs) for c in script.cast}
+    cast = resolve_cast(script, figures, fps=fps)
+    plans = {c.name: plan_footsteps(tl, figures[c.name]) for c, tl in cast.members}
+    try:
+        clearance.check_clearance(list(plans.items()))
+        why = ""
+    except Exception as exc:          # a ScriptError: drawn anyway
+        why = str(exc)
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(14, 6))
+    colours = plt.get_cmap("tab10")
+    end = cast.end
+    t = np.linspace(0.0, end, 2000)
+    centres = {}
+    for k, (name, plan) in enumerate(plans.items()):
+        col = colours(k)
+        for fp in plan.footprints:
+            ax.add_patch(Polygon(foot_outline(fp, plan.figure), closed=True, facecolor=col,
+                                 edgecolor="k", linewidth=0.3, alpha=0.7))
+        tt, xz = clearance.centre_track(plan)
+        ax.plot(xz[:, 0], xz[:, 1], color=col, lw=1.2,
+                label=f"{name} ({plan.figure.height:.2f} m)")
+        centres[name] = np.stack([np.interp(t, tt, xz[:, 0]), np.interp(t, tt, xz[:, 1])], 1)
+    names = list(plans)
+    for i in range(len(names)):
+        for j in range(i + 1, len(names)):
+            a, b = names[i], names[j]
+            d = np.linalg.norm(centres[a] - centres[b], axis=1)
+            need = (clearance.body_radius(plans[a].figure)
+                    + clearance.body_radius(plans[b].figure))
+            line, = bx.plot(t, d, lw=1.5, label=f"{a} - {b}")
+            bx.axhline(need, color=line.get_color(), ls="--", lw=1,
+                       label=f"{a} + {b} need {need:.2f} m")
+            dmin, tmin = clearance.closest_approach(plans[a], plans[b])
+            bx.plot([tmin], [dmin], "o", color=line.get_color())
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("z (m)")
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title("footprints and ground centres", fontsize=10)
+    bx.set_xlabel("t (s)")
+    bx.set_ylabel("distance between centres (m)")
+    bx.set_ylim(0, None)
+    bx.legend(loc="best", fontsize=8)
+    bx.set_title("room: " + ("refused" if why else "every pair apart") + " (dot: closest)",
+                 fontsize=10)
+    if why:
+        fig.suptitle(why[:160] + ("..." if len(why) > 160 else ""), fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return why
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     src = ap.add_mutually_exclusive_group()
@@ -822,7 +899,17 @@ def main(argv=None) -> int:
     ap.add_argument("--run", action="store_true", help="draw only run.png (the script has a run)")
     ap.add_argument("--camera", action="store_true",
                     help="draw only camera.png: the script given, or examples/camera.walk")
+    ap.add_argument("--cast", action="store_true",
+                    help="draw only cast.png: the cast script given, or CAST_SCENE")
     args = ap.parse_args(argv)
+    if args.cast:
+        os.makedirs(args.out, exist_ok=True)
+        text = (open(args.script, encoding="utf-8").read() if args.script else
+                args.text.replace("\\n", "\n") if args.text else CAST_SCENE)
+        p = os.path.join(args.out, f"{args.name + '_' if args.name else ''}cast.png")
+        why = plot_cast(text, p, args.height, args.fps)
+        print(p + (f" ({why})" if why else ""))
+        return 0
     if args.camera:
         os.makedirs(args.out, exist_ok=True)
         text = (open(args.script, encoding="utf-8").read() if args.script else

@@ -182,3 +182,20 @@ def _keys(obj):
                     fc.keyframe_points.foreach_get("co", a)
                     out.append((fc.data_path, fc.array_index, a.tobytes()))
     return out
+
+
+def test_a_character_taken_out_of_the_script_goes_with_it(ws, scene):
+    character = mod(ws, "blender.character")
+    block = bpy.data.texts.new("cast.walk")
+    block.from_string(CAST)
+    scene.walkscript.text = block
+    other = bpy.data.texts.new("other.walk")       # another text block's cast stays
+    other.from_string("character carol\ncarol: walk from(0,0,8) to(2,0,8) during 3\n")
+    generate(ws, other.as_string(), text_block=other.name)
+    assert bpy.ops.walkscript.generate_walk('EXEC_DEFAULT', True) == {'FINISHED'}
+    assert {o.name for o in character.characters(scene)} == {"alice", "bob", "carol"}
+    block.from_string("character alice\nalice: walk from(-3,0,0) to(3,0,0) during 6\n")
+    assert bpy.ops.walkscript.generate_walk('EXEC_DEFAULT', True) == {'FINISHED'}
+    assert {o.name for o in character.characters(scene)} == {"alice", "carol"}
+    assert bpy.data.collections.get("bob") is None
+    assert bpy.data.objects.get("cast.camera") is None

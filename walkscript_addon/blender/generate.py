@@ -267,6 +267,8 @@ def generate_cast(context, scene, inputs: GenerateInputs, report: Optional[Repor
 
     _object_mode(context)
     character.remove(CAST_CAMERA_OWNER)
+    for gone in _former_members(scene, inputs.text_block, names):
+        character.remove(gone)
     members = []
     try:
         for b in built:
@@ -293,6 +295,21 @@ def generate_cast(context, scene, inputs: GenerateInputs, report: Optional[Repor
             f"{len(b.gen.plan.footprints)} footprints" for b in built)
             + f"; frames {scene.frame_start}..{end_frame:.6g}")
     return CastResult(members, cam_obj, cast, end_frame)
+
+
+def _former_members(scene, text_block: str, names) -> List[str]:
+    """Characters an earlier version of the same text block's cast made that the cast no
+    longer has (a character taken out of the script goes with it); none without a text
+    block (a batch script from a file: nothing tells its casts apart)."""
+    if not text_block:
+        return []
+    out = []
+    for obj in character.characters(scene):
+        stored = character.stored_inputs(obj)
+        if stored is not None and stored.character and stored.text_block == text_block \
+                and stored.character not in names and not stored.performer:
+            out.append(stored.character)
+    return out
 
 
 def _cast_of(text: str):

@@ -355,11 +355,12 @@ def _check(c, sl, nb, t, dt, position, target, aims, joints, framed, lens, aspec
     from ..lang.timeline import fmt_time, loc_of
     i0 = sl.start
     where = loc_of(c.shot.loc_mode, c.shot.loc)
+    who = getattr(c, "subject", None) or "the character"      # (a cast names its member)
     dist = np.linalg.norm(joints[sl] - position[sl][:, None, :], axis=-1)
     k = np.unravel_index(int(np.argmin(dist)), dist.shape)
     if dist[k] < MIN_CLEARANCE:
         raise ScriptError(f"this camera is inside the body at {fmt_time(t[i0 + k[0]])} s: "
-                          f"{dist[k]:.2f} m from a joint of the character (at least "
+                          f"{dist[k]:.2f} m from a joint of {who} (at least "
                           f"{MIN_CLEARANCE:g} m); put it farther away", *where)
     part = CameraTrack(t[sl], position[sl], target[sl], np.zeros(0), cams, lens=lens,
                        aspect=aspect)
@@ -372,10 +373,10 @@ def _check(c, sl, nb, t, dt, position, target, aims, joints, framed, lens, aspec
         what = "head" if j == 0 else "feet"
         at = loc_of(c.shot.loc_blend, *where) if i < nb else \
             loc_of(c.shot.loc_offset, *where) if c.mode == "follow" else where
-        raise ScriptError(f"the character's {what} would leave this camera's frame at "
+        raise ScriptError(f"{who}'s {what} would leave this camera's frame at "
                           f"{fmt_time(t[i0 + i])} s (the frame holds the whole figure "
                           f"inside a {FRAME_MARGIN * 100:g} % margin at a {lens:g} mm "
-                          f"lens): put the camera farther from the character", *at)
+                          f"lens): put the camera farther from {who}", *at)
     w, a = angular_rates(part.forward, dt)
     if _within(w, a):
         return
@@ -392,9 +393,8 @@ def _check(c, sl, nb, t, dt, position, target, aims, joints, framed, lens, aspec
         raise ScriptError(f"this camera's blend would {what}: make the blend longer (about "
                           f"{math.ceil(need * 2) / 2:g} s), or cut (no 'blend')",
                           *loc_of(c.shot.loc_blend, *where))
-    raise ScriptError(f"this camera would {what} to keep the character framed: the "
-                      f"character passes too near it; put the camera farther from its "
-                      f"path", *where)
+    raise ScriptError(f"this camera would {what} to keep {who} framed: {who} passes too "
+                      f"near it; put the camera farther from that path", *where)
 
 
 def _smoothstep(u):

@@ -258,8 +258,8 @@ class TimedCamera:
         return "camera follow" if self.mode == "follow" else "camera at"
 
 
-def resolve_cameras(script, timed, res, end: Fraction, objects: Optional[Objects] = None
-                    ) -> Tuple[TimedCamera, ...]:
+def resolve_cameras(script, timed, res, end: Fraction, objects: Optional[Objects] = None,
+                    end_is: str = "its last command's") -> Tuple[TimedCamera, ...]:
     """The camera commands of ``script`` in absolute time (the module doc has the rules),
     against the resolved commands ``timed``, the timeline's resolver ``res`` and the
     script's exact end ``end``."""
@@ -307,12 +307,12 @@ def resolve_cameras(script, timed, res, end: Fraction, objects: Optional[Objects
                               f"start", *loc_of(tm.loc_until, tm.loc_during, c.loc))
         if start >= end:
             raise ScriptError(f"this camera starts at {fmt_time(start)} s, at or after the "
-                              f"script's end at {fmt_time(end)} s (its last command's): a "
-                              f"camera films the character while it walks, turns or waits",
+                              f"script's end at {fmt_time(end)} s ({end_is}): a camera films "
+                              f"only until then",
                               *where)
         if stop is not None and stop > end + Fraction(1, 10 ** 9):
             raise ScriptError(f"this camera ends at {fmt_time(stop)} s, after the script's end "
-                              f"at {fmt_time(end)} s (its last command's): a camera command "
+                              f"at {fmt_time(end)} s ({end_is}): a camera command "
                               f"cannot be longer than the script; end it sooner or add a "
                               f"'wait'", *loc_of(tm.loc_until, tm.loc_during, tm.loc_at,
                                                   c.loc))

@@ -165,7 +165,8 @@ def resolve_cast(script: Script, figures: Mapping[str, Figure], markers=None, st
         res = _Resolver(markers or {}, strips or {}, fps, cues)
         # the scene's end, exactly: the latest character's (its timeline's float end is
         # the rounding of its exact end, taken exactly)
-        cameras = resolve_cameras(script, (), res, Fraction(end), objects)
+        cameras = resolve_cameras(script, (), res, Fraction(end), objects,
+                                  end_is="the end of the character who finishes last")
     return CastTimeline(tuple((c, timelines[c.name]) for c in script.cast), cameras, end)
 
 

@@ -1099,7 +1099,7 @@ def _cast_names(cast) -> str:
 
 
 _RESERVED = set(COMMANDS + GESTURES + ALL_CLAUSES + UNITS + _NON_FINITE) | {
-    "camera", "character", "from", "to", "via", "along", "curve", "marker", "strip",
+    "camera", "character", "cast", "from", "to", "via", "along", "curve", "marker", "strip",
     "object", "markers", "on", "height", "line", "start", "end", "follow", "offset", "blend",
     "reversed", "left", "right"}
 
