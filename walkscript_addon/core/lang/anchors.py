@@ -67,12 +67,15 @@ def _object_ref(index: int, item, default_line: int, text: str) -> AnchorRef:
 def script_references(script: Script, character: str = "") -> List[AnchorRef]:
     """Every timeline reference of ``script``, in command order. For a cast
     (lang/cast.py): those of ``character``'s script (numbered as its schedule is), then
-    the scene cameras' (command -1: no character's row); every character's when
-    ``character`` is ""."""
+    those of the characters its times hang on and the scene cameras' (command -1: no row
+    of its own: they move it all the same); every character's when ``character`` is ""."""
     if script.cast:
         members = [c for c in script.cast if c.name == character] if character else \
             list(script.cast)
         refs = [r for c in members for r in script_references(c.script)]
+        if character:         # and those of everyone its times hang on (no row of its own)
+            refs += [AnchorRef(-1, *_tail(r)) for c in _waited_on(script, character)
+                     for r in script_references(c.script)]
         refs += [AnchorRef(-1, *_tail(r)) for r in
                  script_references(Script(cameras=script.cameras))]
         return refs
@@ -120,6 +123,19 @@ def script_references(script: Script, character: str = "") -> List[AnchorRef]:
             refs.append(_object_ref(first + k, c, c_line,
                                     f'look.at object("{c.target_object}")'))
     return refs
+
+
+def _waited_on(script: Script, name: str):
+    """The characters whose times ``name``'s hang on, directly or through others."""
+    from .cast import references
+    by_name = {c.name: c for c in script.cast}
+    seen, todo = [], [name]
+    while todo:
+        for a in references(by_name[todo.pop()].script):
+            if a.name != name and a.name in by_name and a.name not in seen:
+                seen.append(a.name)
+                todo.append(a.name)
+    return [by_name[n] for n in seen]
 
 
 def _tail(ref: AnchorRef) -> tuple:
