@@ -60,9 +60,11 @@ class CueTimes:
         if line is None:
             return Fraction(self.start), Fraction(self.end)
         if line not in self.lines:
-            own = ", ".join(str(n) for n in sorted(self.lines))
+            own = sorted(self.lines)
+            where = (f"line {own[0]}" if len(own) == 1 else
+                     "lines " + ", ".join(str(n) for n in own))
             raise ScriptError(f"line {line} holds none of {self.name}'s commands or gestures "
-                              f"(those are on lines {own})", *loc)
+                              f"(they are on {where})", *loc)
         s, e = self.lines[line]
         return Fraction(s), Fraction(e)
 
