@@ -512,10 +512,13 @@ def test_a_camera_may_not_pass_the_latest_characters_end():
     assert cast(base + "camera follow alice during 6\n").timeline.cameras[0].end == 6.0
     err = refused(base + "camera follow alice during 4\ncamera follow bob during 2.5\n")
     assert (err.line, err.col) == (6, 19)
-    assert err.message.startswith("this camera ends at 6.5 s, after the script's end at 6 s")
+    assert err.message == ("this camera ends at 6.5 s, after the script's end at 6 s (the "
+                           "latest character's end): a camera command cannot be longer than "
+                           "the script; end it sooner or add a 'wait'")
     err = refused(base + "camera follow bob at 6\n")
     assert (err.line, err.col) == (5, 19)
-    assert err.message.startswith("this camera starts at 6 s, at or after the script's end")
+    assert err.message.startswith("this camera starts at 6 s, at or after the script's end "
+                                  "at 6 s (the latest character's end): ")
 
 
 # ------------------------------------------------------------- resolve-time refusals

@@ -38,6 +38,168 @@ CASES = [
      '\'during strip("s")\' fixes both the start and the end; it cannot be combined with \'at\''),
     ('talk_on_line_3', 'wait 9\n# hi\n  talk right right during 2', 3, 14,
      "the side 'right' goes right after 'talk', before the clauses"),
+    # several characters (core/lang/cast.py, docs/language.md "Several characters")
+    ('character_reserved_name', 'character walk', 1, 11,
+     "'walk' is a word of the script language: a character needs another name"),
+    ('character_reserved_any_case', 'character Height', 1, 11,
+     "'Height' is a word of the script language: a character needs another name"),
+    ('character_reserved_camera', 'character camera', 1, 11,
+     "'camera' is a word of the script language: a character needs another name"),
+    ('character_without_name', 'character', 1, 10,
+     "expected a character's name after 'character' (a word such as alice), found end of line"),
+    ('character_number_name', 'character 3', 1, 11,
+     "expected a character's name after 'character' (a word such as alice), found '3'"),
+    ('character_quoted_name', 'character "alice"', 1, 11,
+     "expected a character's name after 'character' (a word such as alice), found '\"alice\"'"),
+    ('character_height_too_tall', 'character alice height 9', 1, 24,
+     "expected a height from 0.5 to 2.5 m (a standing human), found '9'"),
+    ('character_height_too_small', 'character alice height 0.3', 1, 24,
+     "expected a height from 0.5 to 2.5 m (a standing human), found '0.3'"),
+    ('character_height_negative', 'character alice height -1.7', 1, 24,
+     "expected a height from 0.5 to 2.5 m (a standing human), found '-1.7'"),
+    ('character_height_missing', 'character alice height', 1, 23,
+     "expected a number after 'height', found end of line (metres)"),
+    ('character_height_word', 'character alice height tall', 1, 24,
+     "expected a number after 'height', found 'tall' (metres)"),
+    ('character_height_with_unit', 'character alice height 1.6s', 1, 24,
+     "expected a plain number after 'height', found '1.6s': 's' (seconds) is a unit of "
+     "time, and this is no time"),
+    ('character_height_twice', 'character alice height 1.6 height 1.7', 1, 28,
+     "'height' given twice for character 'alice' (first at col 17)"),
+    ('character_first_foot_twice', 'character alice leftfirst rightfirst', 1, 27,
+     "the first foot is given twice for character 'alice' ('leftfirst' at col 17, then "
+     "'rightfirst'): give it once"),
+    ('character_same_foot_twice', 'character alice rightfirst height 1.6 rightfirst', 1, 39,
+     "the first foot is given twice for character 'alice' ('rightfirst' at col 17, then "
+     "'rightfirst'): give it once"),
+    ('character_stray_word', 'character alice tall', 1, 17,
+     "expected 'height H', 'leftfirst', 'rightfirst' or end of line after 'character "
+     "alice', found 'tall'"),
+    ('character_misspelled_clause', 'character alice hieght 1.6', 1, 17,
+     "expected 'height H', 'leftfirst', 'rightfirst' or end of line after 'character "
+     "alice', found 'hieght'; did you mean 'height'?"),
+    ('character_declared_twice', 'character alice\n\ncharacter alice', 3, 11,
+     "character 'alice' is declared twice (first on line 1)"),
+    ('character_unknown_before_colon', 'character alice\ncarol: wait 2', 2, 1,
+     "'carol:' names no character: the cast is 'alice'; declare it first with "
+     "'character carol'"),
+    ('character_used_before_declared', 'alice: wait 2\ncharacter alice', 1, 1,
+     "'alice:' names no character: the script declares no characters; declare it first "
+     "with 'character alice'"),
+    ('character_without_colon', 'character alice\nalice wait 2', 2, 7,
+     "expected ':' after the character name 'alice' (write 'alice: wait ...'), found 'wait'"),
+    ('character_name_alone', 'character alice\nalice', 2, 6,
+     "expected ':' after the character name 'alice' (write 'alice: walk ...'), found end "
+     "of line"),
+    ('character_nothing_after_colon', 'character alice\nalice:   # hm', 2, 14,
+     "expected a command or a gesture after 'alice:', found end of line"),
+    ('character_declared_after_colon', 'character alice\nalice: character bob', 2, 8,
+     "'character' declares a character on a line of its own, not after 'alice:'"),
+    ('character_camera_after_colon', 'character alice\nalice: camera follow', 2, 8,
+     "a camera films the scene, not as one character: write 'camera follow alice' on a "
+     "line of its own"),
+    ('character_unknown_command_after_colon', 'character alice\nalice: wlak to(1,0,0)', 2, 8,
+     "expected a command (walk, run, turn.to, wait or camera) or a gesture (wave, bow, "
+     "nod, point.at, look.at, talk), found 'wlak'; did you mean 'walk'?"),
+    ('character_unprefixed_command', 'character alice\nalice: wait 2\nwait 2', 3, 1,
+     "this wait names no character, but the script has a cast (alice): write e.g. "
+     "'alice: wait ...'"),
+    ('character_unprefixed_before_the_cast', 'walk to(1,0,0) during 2\ncharacter alice\n'
+     'character bob\nalice: wait 2', 1, 1,
+     "this walk names no character, but the script has a cast (alice, bob): write e.g. "
+     "'alice: walk ...'"),
+    ('character_unprefixed_gesture', 'character alice\nalice: wait 2\n  nod', 3, 3,
+     "this nod names no character, but the script has a cast (alice): write e.g. "
+     "'alice: nod ...'"),
+    ('cue_bad_word', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait 2 at alice.middle', 4, 22,
+     "expected 'start', 'end' or 'line(N)' after 'alice.' (another character's times), "
+     "found 'middle'"),
+    ('cue_nothing_after_dot', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait 2 at alice.', 4, 22,
+     "expected 'start', 'end' or 'line(N)' after 'alice.' (another character's times), "
+     "found end of line"),
+    ('cue_misspelled_end', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait 2 at alice.ned', 4, 22,
+     "expected 'start', 'end' or 'line(N)' after 'alice.' (another character's times), "
+     "found 'ned'"),
+    ('cue_line_word', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait 2 at alice.line(x)', 4, 27,
+     "expected a line number (1, 2, ...) after 'alice.line(', found 'x'"),
+    ('cue_line_zero', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait 2 at alice.line(0)', 4, 27,
+     "expected a line number (1, 2, ...) after 'alice.line(', found '0'"),
+    ('cue_line_fraction', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait 2 at alice.line(2.5)', 4, 27,
+     "expected a line number (1, 2, ...) after 'alice.line(', found '2.5'"),
+    ('cue_line_frames', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait 2 at alice.line(3f)', 4, 27,
+     "expected a line number (1, 2, ...) after 'alice.line(', found '3f'"),
+    ('cue_line_negative', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait 2 at alice.line(-3)', 4, 27,
+     "expected a line number (1, 2, ...) after 'alice.line(', found '-'"),
+    ('cue_line_without_paren', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait 2 at alice.line 3', 4, 27,
+     "expected '(' after 'alice.line', found '3'"),
+    ('cue_line_unclosed', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait 2 at alice.line(3', 4, 28,
+     "expected ')' after the line number 3, found end of line"),
+    ('cue_line_bad_edge', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait 2 at alice.line(3).middle', 4, 30,
+     "expected 'start' or 'end' after 'alice.line(3).', found 'middle'"),
+    ('cue_line_no_edge', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait 2 at alice.line(3).', 4, 30,
+     "expected 'start' or 'end' after 'alice.line(3).', found end of line"),
+    ('cue_during_an_instant', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait during alice.end', 4, 24,
+     "'during' takes a span: write 'during alice.line(N)' (that line's start and end), or "
+     "'at alice.end' with a duration"),
+    ('cue_during_a_start', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wave during alice.start', 4, 24,
+     "'during' takes a span: write 'during alice.line(N)' (that line's start and end), or "
+     "'at alice.start' with a duration"),
+    ('cue_during_a_lines_end', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait during alice.line(3).end', 4, 31,
+     "'during alice.line(3)' is that line's whole span; '.start' and '.end' go with 'at' "
+     "or 'until'"),
+    ('cue_offset_after_a_span', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait during alice.line(3) + 1', 4, 32,
+     "an offset cannot follow 'during alice.line(3)': the span is its own start and end"),
+    ('cue_offset_without_number', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait 2 at alice.end +', 4, 27,
+     "expected a number after '+', found end of line (an offset in seconds)"),
+    ('cue_offset_two_signs', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait 2 at alice.end + - 1', 4, 28,
+     "expected a number after '+', found '-'"),
+    ('cue_unknown_character', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait 2 at carol.end', 4, 16,
+     "'carol.' names no character: the cast is 'alice', 'bob'"),
+    ('cue_unknown_character_in_a_via', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: walk via(1,0,0) at carol.end to(2,0,0) during 4', 4, 25,
+     "'carol.' names no character: the cast is 'alice', 'bob'"),
+    ('cue_unknown_character_in_a_camera', 'character alice\nalice: wait 2\n'
+     'camera follow at bob.end', 3, 18,
+     "'bob.' names no character: the cast is 'alice'"),
+    ('cue_without_a_cast', 'walk to(1,0,0) during 2\nwait 2 at alice.end', 2, 11,
+     "'alice.' names no character: the script declares none (declare one with "
+     "'character alice')"),
+    ('cue_without_a_cast_in_a_gesture', 'wait 4\nwave until bob.line(1)', 2, 12,
+     "'bob.' names no character: the script declares none (declare one with "
+     "'character bob')"),
+    ('camera_unknown_subject', 'character alice\ncharacter bob\nalice: wait 2\nbob: wait 2\n'
+     'camera follow carol', 5, 15,
+     "'carol' names no character: the cast is 'alice', 'bob'"),
+    ('camera_look_at_unknown_subject', 'character alice\nalice: wait 2\n'
+     'camera at(0,1.6,8) look.at bob', 3, 28,
+     "'bob' names no character: the cast is 'alice'"),
+    ('camera_follow_names_none_of_two', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait 2\ncamera follow during 2', 5, 1,
+     "which character does this camera film? the cast is 'alice', 'bob': write e.g. "
+     "'camera follow alice'"),
+    ('camera_fixed_names_none_of_two', 'character alice\ncharacter bob\nalice: wait 2\n'
+     'bob: wait 2\n  camera at(0,1.6,8)', 5, 3,
+     "which character does this camera film? the cast is 'alice', 'bob': write e.g. "
+     "'look.at alice'"),
     # camera commands (core/lang/camera.py)
     ('camera_without_mode', 'camera', 1, 7,
      "expected 'follow' or 'at(x, y, z)' after 'camera', found end of line"),

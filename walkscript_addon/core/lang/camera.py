@@ -267,6 +267,9 @@ def resolve_cameras(script, timed, res, end: Fraction, objects: Optional[Objects
     objects = dict(objects or {})
     spans: List[list] = []          # [index, shot, start, stop or None, anchors]
     prev: Optional[Tuple[int, Optional[Fraction], CameraShot]] = None
+    # what the end is, for the messages: a cast's is its latest character's (lang/cast.py)
+    whose = "the latest character's end" if getattr(script, "cast", ()) else \
+        "its last command's"
     for index, c in enumerate(script.cameras):
         if c.mode not in MODES:
             raise ScriptError(f"unknown camera mode {c.mode!r}", *loc_of(c.loc))
@@ -307,12 +310,12 @@ def resolve_cameras(script, timed, res, end: Fraction, objects: Optional[Objects
                               f"start", *loc_of(tm.loc_until, tm.loc_during, c.loc))
         if start >= end:
             raise ScriptError(f"this camera starts at {fmt_time(start)} s, at or after the "
-                              f"script's end at {fmt_time(end)} s (its last command's): a "
+                              f"script's end at {fmt_time(end)} s ({whose}): a "
                               f"camera films the character while it walks, turns or waits",
                               *where)
         if stop is not None and stop > end + Fraction(1, 10 ** 9):
             raise ScriptError(f"this camera ends at {fmt_time(stop)} s, after the script's end "
-                              f"at {fmt_time(end)} s (its last command's): a camera command "
+                              f"at {fmt_time(end)} s ({whose}): a camera command "
                               f"cannot be longer than the script; end it sooner or add a "
                               f"'wait'", *loc_of(tm.loc_until, tm.loc_during, tm.loc_at,
                                                   c.loc))

@@ -1049,7 +1049,7 @@ def parse(text: str) -> Script:
                                  f"found end of line")
             if kw.is_word("character"):
                 raise p.fail(kw, f"'character' declares a character on a line of its own, "
-                                 f"not after '{colon.text}'")
+                                 f"not after '{part.name}{colon.text}'")
         elif kw.kind == "word" and kw.text in cast:
             raise p.fail(p.peek(), f"expected ':' after the character name '{kw.text}' "
                                    f"(write '{kw.text}: {p.peek().text or 'walk'} ...'), "
@@ -1113,6 +1113,7 @@ def _parse_character(p: _LineParser, kw: _Tok, cast) -> Tuple[str, dict]:
         raise p.fail(name_tok, f"character '{name}' is declared twice (first on line "
                                f"{first.line})")
     decl = {"height": None, "first_foot": None, "loc_name": name_tok.loc, "loc_height": None}
+    foot_tok: Optional[_Tok] = None
     while True:
         tok = p.take()
         if tok.kind == "eol":
@@ -1124,9 +1125,14 @@ def _parse_character(p: _LineParser, kw: _Tok, cast) -> Tuple[str, dict]:
                                     f"(a standing human), found '{text}'")
             decl["height"], decl["loc_height"] = value, tok.loc
         elif tok.is_word("leftfirst", "rightfirst") and decl["first_foot"] is None:
-            decl["first_foot"] = tok.value[:-5]
-        elif tok.is_word("height", "leftfirst", "rightfirst"):
-            raise p.fail(tok, f"'{tok.text}' given twice for character '{name}'")
+            decl["first_foot"], foot_tok = tok.value[:-5], tok
+        elif tok.is_word("leftfirst", "rightfirst"):
+            raise p.fail(tok, f"the first foot is given twice for character '{name}' "
+                              f"('{foot_tok.text}' at col {foot_tok.col}, then "
+                              f"'{tok.text}'): give it once")
+        elif tok.is_word("height"):
+            raise p.fail(tok, f"'{tok.text}' given twice for character '{name}' (first at "
+                              f"col {decl['loc_height'].col})")
         else:
             hint = _suggest(tok.text, ("height", "leftfirst", "rightfirst")) \
                 if tok.kind == "word" else ""
