@@ -27,6 +27,18 @@ VALID = [
     'run from(0,0,0) to(30,0,0) during 9 leftfirst\nturn.to(0,0,1)\n'
     'walk to(30,0,4) during 4\nRUN TO(0,0,4) at marker("go") + 0.5 until strip("s")\n'
     'run to(0,0,-20) during 168f rightfirst # sprint\n',
+    # several characters (core/lang/cast.py): declarations, 'NAME:' lines, cues
+    'character alice height 1.62 leftfirst\ncharacter bob\n'
+    'alice: walk from(-5,0,0) to(5,0,0) during 10\n'
+    'bob: walk from(0,0,-5) to(0,0,5) at alice.end during 10\n'
+    'bob: wave at alice.line(3).end - 2 during 2\ncamera follow alice during 5\n'
+    'camera at(0,1.6,8) look.at bob\n',
+    'CHARACTER bob RIGHTFIRST HEIGHT 1.8\ncharacter Ann\n# bob first\n'
+    'Ann: walk from(0,0,3) via(2,0,3) at bob.line(7).start + 12f to(4,0,3) during 6\n'
+    'Ann: turn.to(0,0,1)\nAnn :nod during bob.line(7)\n'
+    '  bob:  wait until Ann.start + 0.5s # hold\n'
+    'bob: run to(9,0,0) at Ann.line(4).end - 1 during 3 leftfirst\n'
+    'bob: talk left to strip("s") at Ann.end during 1\ncamera follow Ann offset(1,2,-4) blend 6f\n',
     'nod\nwalk from(-4,0,0) to(4,0,0) during 9\nwave right at 1 during 3\n'
     'look.at(0,1.6,3) at marker("hi") + 6f during 3\npoint.at object("Lamp") left until 8\n'
     'wait 4\nbow during strip("line01")\nnod during 0.6\nLOOK.AT object("a \\"b\\"") until 12\n',
@@ -48,7 +60,10 @@ ALPHABET = st.sampled_from(list("walktofrmduingsp().,+-\"\\#e0123456789 \n\t\r")
                             "wave", "bow", "nod", "point.at", "look.at", "object(",
                             '"Lamp"', "left", "right", ".at", "(0,1.6,3)", "run", "run ",
                             "run to(", "rightfirst", "camera", "follow", "offset(", "at(",
-                            "look.at", "talk", " to ", 'strip("s")', "to strip("])
+                            "look.at", "talk", " to ", 'strip("s")', "to strip(",
+                            "character", "character ", "alice", "bob", "alice:", ":", "bob: ",
+                            "height", ".line(", ".end", ".start", "alice.end", "bob.line(3)",
+                            ".line(3).end", "leftfirst", "look.at bob", "follow alice"])
 
 
 def check(text):
@@ -214,3 +229,111 @@ def test_camera_lines_resolve_solve_or_fail_inside_the_text(text):
             assert set(np.unique(track.shot)) <= {-1} | {c.index for c in cams}
         else:
             assert track is None
+
+
+# several characters (core/lang/cast.py): declarations, lines given to a character and
+# other characters' times, from their grammar; each piece mostly from the good choices,
+# now and then (one in eight) from the bad ones
+def _mostly(good, bad):
+    @st.composite
+    def pick(draw):
+        pool = bad if draw(st.integers(0, 7)) == 5 else good     # (not an end value:
+        # hypothesis draws those often)
+        return pool[draw(st.integers(0, len(pool) - 1))]
+    return pick()
+
+
+CAST_MODIFIERS = _mostly(["", "", " height 1.62 leftfirst", " rightfirst", " height 1.8"],
+                         [" height 9", " tall", " leftfirst rightfirst", " height",
+                          " height 1.8 height 1.7", " height 1.6s"])
+CAST_BAD_DECLS = st.sampled_from(["character walk", "character", "character 3",
+                                  "alice: character bob", "character alice"])
+CAST_CUES = _mostly(
+    ["alice.end", "alice.start", "bob.end", "alice.line(3)", "alice.line(3).end",
+     "alice.line(4).start", "bob.line(5)", "bob.line(4).end", "carol.start", "carol.line(6)"],
+    ["alice.line(0)", "alice.line(x)", "alice.", "alice.line(3).", "dave.end",
+     "alice.middle", "bob.line(2.5)", "alice.line(3", "alice.line(9)"])
+CAST_OFFSETS = _mostly(["", "", " + 0.5", " - 2", " + 12f", " - 1s"], [" +", " + - 1", " + x"])
+CAST_BODIES = _mostly(
+    ["walk from(-5,0,{z}) to(5,0,{z}) during 10", "walk to(1,0,{z}) at {cue}",
+     "walk from(0,0,{z}) to(4,0,{z}) at {cue} during 6", "wait 2", "wait at {cue} during 2",
+     "wait until {cue}", "wait during {cue}", "run from(0,0,{z}) to(9,0,{z}) at {cue} during 4",
+     "walk from(0,0,{z}) via(2,0,{z}) at {cue} to(4,0,{z}) during 8", "turn.to(0,0,1)",
+     "wave at {cue} during 2", "nod during {cue}", "look.at(0,1.6,3) until {cue}",
+     "walk from({z},0,-6) to({z},0,6) during 9", "wait 3 at {cue}"],
+    ["", "character bob", "camera follow", "wlak to(1,0,0)", "wait", "walk to(1,0,{z}) at"])
+CAST_PREFIXES = _mostly(["{name}: ", "{name}:", "  {name} : "],
+                        ["", "dave: ", "{name} ", "walk: "])
+CAST_CAMERAS = _mostly(
+    ["camera follow alice during 3", "camera follow bob", "camera at(0,1.6,8) look.at bob",
+     "camera follow alice at {cue}", "camera at(0,1.6,8) look.at(0,1,0) during 2",
+     "camera at(0,1.6,8) look.at carol until {cue}"],
+    ["camera follow", "camera at(0,1.6,8)", "camera at(0,1.6,8) look.at dave",
+     "camera follow alice during {cue}"])
+
+
+@st.composite
+def cast_scripts(draw):
+    names = draw(st.lists(st.sampled_from(["alice", "bob", "carol"]), min_size=1,
+                          max_size=3, unique=True))
+    lines = [f"character {n}{draw(CAST_MODIFIERS)}" for n in names]
+    if draw(st.integers(0, 9)) == 5:
+        lines.append(draw(CAST_BAD_DECLS))
+    for _ in range(draw(st.integers(0, 6))):
+        cue = draw(CAST_CUES) + draw(CAST_OFFSETS)
+        if draw(st.integers(0, 5)) == 0:
+            line = draw(CAST_CAMERAS)
+        else:
+            line = draw(CAST_PREFIXES) + draw(CAST_BODIES)
+        lines.append(line.format(cue=cue, z=draw(st.sampled_from([-4, 0, 4])),
+                                 name=draw(st.sampled_from(names))))
+    if draw(st.integers(0, 9)) == 5:
+        lines = draw(st.permutations(lines))
+    return "\n".join(lines)
+
+
+@settings(max_examples=120, deadline=None)
+@given(cast_scripts())
+def test_cast_lines_from_their_grammar(text):
+    """Parsed: a Script or a ScriptError inside the text; a parsed cast writes back to a
+    text that parses to the same Script with every item on its line."""
+    from walkscript_addon.core.lang.script import format_script
+    check(text)
+    try:
+        s = parse(text)
+    except ScriptError:
+        return
+    back = parse(format_script(s))
+    assert back == s
+    for a, b in zip(s.cast, back.cast):
+        assert [c.loc.line for c in a.script.commands] == \
+            [c.loc.line for c in b.script.commands]
+        assert [g.loc.line for g in a.script.gestures] == \
+            [g.loc.line for g in b.script.gestures]
+
+
+@settings(max_examples=60, deadline=None)
+@given(cast_scripts())
+def test_cast_lines_resolve_or_fail_inside_the_text(text):
+    """Parsed, resolved in the order of its references, planned and checked for room
+    (pipeline.generate_cast without motion): every character's timeline, or a ScriptError
+    that points inside the text."""
+    from walkscript_addon.core.pipeline import generate_cast
+    try:
+        s = parse(text)
+        if not s.cast:
+            return
+        gen = generate_cast(text, with_motion=False, fps=24.0, strips={"s": (0.5, 2.0)},
+                            audio={"s": SPEECH})
+    except ScriptError as err:
+        lines = text.split("\n")
+        assert 1 <= err.line <= len(lines), (err, len(lines))
+        assert 1 <= err.col <= len(lines[err.line - 1]) + 1, (err, lines[err.line - 1])
+    else:
+        assert gen.names == tuple(c.name for c in s.cast)
+        for m in gen.members:
+            assert 0.0 <= m.timeline.end <= gen.timeline.end
+        assert gen.timeline.end == max(m.timeline.end for m in gen.members)
+        for c in gen.timeline.cameras:
+            assert 0.0 <= c.start < c.end <= gen.timeline.end + 1e-9
+            assert c.subject is None or c.subject in gen.names
