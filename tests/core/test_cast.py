@@ -570,3 +570,62 @@ def test_resolve_time_refusals(id_, text, line, col, message):
     err = refused(text)
     assert (err.line, err.col, err.message) == (line, col, message)
     assert str(err) == f"line {line}, col {col}: {message}"
+
+
+# ------------------------------------------------------------------------------ docs
+
+def _blocks(path, start=None, stop=None):
+    import pathlib
+    import re
+    text = (pathlib.Path(__file__).resolve().parents[2] / path).read_text()
+    if start is not None:
+        text = text[text.index(start):text.index(stop)]
+    return re.findall(r"```\n(.*?)```", text, re.S)
+
+
+def _doc_scripts():
+    out = []
+    for path, start, stop in (("docs/language.md", "## Several characters", "## Errors"),
+                              ("docs/language.md", "## Canonical form", "## Grammar"),
+                              ("README.md", "Several characters share", "## Headless")):
+        for block in _blocks(path, start, stop):
+            if "character" in block and "NAME" not in block and not block.startswith("line"):
+                out.append(block)
+    return out
+
+
+def test_the_docs_cast_examples_resolve():
+    scripts = _doc_scripts()
+    assert len(scripts) == 4
+    for text in scripts:
+        g = generate_cast(text, with_motion=False)
+        assert g.names and g.timeline.end > 0
+        assert parse(format_script(parse(text))) == parse(text)
+
+
+def test_the_docs_room_message_is_the_real_one():
+    block, = [b for b in _blocks("docs/language.md", "### Room", "### Example")
+              if b.startswith("line ")]
+    assert str(refused(CROSSING)) == block.strip()
+
+
+def test_the_docs_canonical_cast_text_is_what_format_script_writes():
+    written, canonical = [b for b in _blocks("docs/language.md", "## Canonical form",
+                                             "## Grammar") if "character" in b]
+    assert format_script(parse(written)) == canonical
+
+
+def test_the_docs_full_example_times_as_told():
+    block, = [b for b in _blocks("docs/language.md", "### Example", "## Errors")
+              if "character" in b]
+    g = generate_cast(block, with_motion=False)
+    assert times(g, "alice") == [(5, 0.0, 10.0), (7, 10.0, 18.0)]
+    assert times(g, "bob") == [(9, 0.0, 3.0), (11, 10.0, 18.0)]
+    assert [(x.kind, x.start, x.end) for x in g.member("alice").timeline.gestures] == \
+        [("look", 10.0, 16.0)]
+    assert [(x.kind, x.start, x.end) for x in g.member("bob").timeline.gestures] == \
+        [("wave", 4.0, 6.0)]
+    assert [(c.start, c.end, c.blend, c.subject) for c in g.timeline.cameras] == \
+        [(0.0, 5.0, 0.0, "alice"), (5.0, 18.0, 2.0, "bob")]
+    assert g.member("alice").plan.figure.height == 1.62
+    assert [g.member(n).timeline.commands[0].first_foot for n in g.names] == ["left", "right"]
