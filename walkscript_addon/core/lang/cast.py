@@ -60,9 +60,11 @@ class CueTimes:
         if line is None:
             return Fraction(self.start), Fraction(self.end)
         if line not in self.lines:
-            own = ", ".join(str(n) for n in sorted(self.lines))
+            own = sorted(self.lines)
+            where = (f"line {own[0]}" if len(own) == 1 else
+                     "lines " + ", ".join(str(n) for n in own))
             raise ScriptError(f"line {line} holds none of {self.name}'s commands or gestures "
-                              f"(those are on lines {own})", *loc)
+                              f"(they are on {where})", *loc)
         s, e = self.lines[line]
         return Fraction(s), Fraction(e)
 
@@ -165,8 +167,7 @@ def resolve_cast(script: Script, figures: Mapping[str, Figure], markers=None, st
         res = _Resolver(markers or {}, strips or {}, fps, cues)
         # the scene's end, exactly: the latest character's (its timeline's float end is
         # the rounding of its exact end, taken exactly)
-        cameras = resolve_cameras(script, (), res, Fraction(end), objects,
-                                  end_is="the end of the character who finishes last")
+        cameras = resolve_cameras(script, (), res, Fraction(end), objects)
     return CastTimeline(tuple((c, timelines[c.name]) for c in script.cast), cameras, end)
 
 
