@@ -8,7 +8,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from walkscript_addon.core.errors import ScriptError
+from walkscript_addon.core.errors import InputError, ScriptError
 from walkscript_addon.core.figure import Figure
 from walkscript_addon.core.lang.cast import CueTimes, order, references, resolve_cast
 from walkscript_addon.core.lang.gestures import Gesture
@@ -484,13 +484,13 @@ def test_generate_of_a_cast_without_a_character_is_a_value_error():
         generate_cast("walk to(1,0,0) during 2")
 
 
-def test_a_character_the_script_lacks_is_a_script_error():
-    with pytest.raises(ScriptError) as info:
+def test_a_character_the_script_lacks_is_an_input_error():
+    """(not a script error: the name comes from the front end, not from a script line)"""
+    with pytest.raises(InputError) as info:
         generate(EXAMPLE, character="carol")
-    assert info.value.message == "the script has no character 'carol': its cast is alice, bob"
-    with pytest.raises(ScriptError) as info:
+    assert str(info.value) == "the script has no character 'carol': its cast is alice, bob"
+    with pytest.raises(InputError, match="declares no characters"):
         generate("walk to(1,0,0) during 2", character="carol")
-    assert (info.value.line, info.value.col) == (1, 1)
 
 
 # --------------------------------------------------------------------------- cameras
