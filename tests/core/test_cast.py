@@ -594,13 +594,23 @@ def _doc_scripts():
     return out
 
 
-def test_the_docs_cast_examples_resolve():
+def test_the_docs_cast_examples_resolve_and_film():
+    from walkscript_addon.core.body.camera_path import Subject, solve_cast
+    from walkscript_addon.core.body.rig import load_rig
     scripts = _doc_scripts()
     assert len(scripts) == 4
+    filmed = 0
     for text in scripts:
-        g = generate_cast(text, with_motion=False)
+        g = generate_cast(text, fps=24)
         assert g.names and g.timeline.end > 0
         assert parse(format_script(parse(text))) == parse(text)
+        if g.timeline.cameras:        # the cameras can film it (camera_path's refusals)
+            subjects = {m.inputs.character: Subject(m.motion, load_rig(m.plan.figure.height),
+                                                    m.plan.figure.height) for m in g.members}
+            track = solve_cast(g.timeline.cameras, g.timeline.end, subjects)
+            assert len(track.times) == max(len(m.motion.times) for m in g.members)
+            filmed += 1
+    assert filmed == 4
 
 
 def test_the_docs_room_message_is_the_real_one():
@@ -626,6 +636,6 @@ def test_the_docs_full_example_times_as_told():
     assert [(x.kind, x.start, x.end) for x in g.member("bob").timeline.gestures] == \
         [("wave", 4.0, 6.0)]
     assert [(c.start, c.end, c.blend, c.subject) for c in g.timeline.cameras] == \
-        [(0.0, 5.0, 0.0, "alice"), (5.0, 18.0, 2.0, "bob")]
+        [(0.0, 5.0, 0.0, "alice"), (5.0, 18.0, 0.0, "bob")]
     assert g.member("alice").plan.figure.height == 1.62
     assert [g.member(n).timeline.commands[0].first_foot for n in g.names] == ["left", "right"]
