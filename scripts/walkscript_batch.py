@@ -221,7 +221,7 @@ def _write_outputs(args, outputs, targets, result, done):
     with outputs:                           # a failure inside removes every temporary
         if "plan_json" in targets:
             with outputs.stage(targets["plan_json"], open_file=True) as fh:
-                json.dump(plan_to_json(gen.plan, gen.motion.fps), fh, indent=2)
+                json.dump(plan_to_json(gen.plan, gen.motion.fps, gen.inputs.character), fh, indent=2)
                 fh.write("\n")
             done.append(args.plan_json)
         if "out_blend" in targets:

@@ -325,3 +325,16 @@ def test_stage_option_puts_the_walk_on_the_stage(tmp_path):
         "another Stage, or none for the scene origin)"]
     assert not (tmp_path / "bad.blend").exists()
     bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+
+
+def test_a_cast_makes_every_character_and_writes_the_named_ones_outputs(tmp_path):
+    path = os.path.join(EXAMPLES, "cast.walk")
+    plan, blend = tmp_path / "plan.json", tmp_path / "out.blend"
+    run = _run("--script", path, "--name", "bob", "--plan-json", plan, "--out-blend", blend)
+    assert run.returncode == 0, run.stderr
+    assert "cast member alice" in run.stdout and "cast member bob" in run.stdout
+    assert json.loads(plan.read_text()) == _core_plan(path, 24, "--character", "bob")
+    objects, actions, colls = _objects_in(blend)
+    assert {"alice", "bob", "cast.camera"} <= set(objects)
+    assert {"alice.walk", "bob.walk"} <= set(actions)
+    assert "walker" not in objects

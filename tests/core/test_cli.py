@@ -181,3 +181,36 @@ def test_frames_convert_at_the_clis_fps(tmp_path):
                                   "times this script's scale (10 s: docs/language.md, Frames "
                                   "and seconds): did you mean '400f' (16.666667 s at 24 fps)? "
                                   "write '400s' to keep seconds")
+
+
+CAST = ROOT / "examples" / "cast.walk"
+
+
+def test_a_cast_prints_the_plan_of_the_character_asked_for():
+    out = run("plan", str(CAST), "--character", "bob", "--json")
+    assert out.returncode == 0, out.stderr
+    plan = json.loads(out.stdout)
+    assert list(plan)[:5] == ["format", "version", "fps", "character", "figure"]
+    assert plan["character"] == "bob" and plan["figure"]["height"] == 1.7
+    assert [(c["line"], c["start"], c["end"]) for c in plan["commands"]] == \
+        [(11, 0.0, 3.0), (13, 10.0, 18.0)]
+    assert [(g["kind"], g["start"]) for g in plan["gestures"]] == [("wave", 4.0)]
+    assert plan["cameras"] == []
+    alice = json.loads(run("plan", str(CAST), "--character", "alice", "--json").stdout)
+    assert alice["figure"]["height"] == 1.62 and alice["end"] == 18.0
+    assert "character" not in json.loads(run("plan", str(SEED), "--json").stdout)
+
+
+@pytest.mark.parametrize("args, message", [
+    ((), "has several characters (alice, bob): choose one with --character NAME"),
+    (("--character", "carol"), "the script has no character 'carol': its cast is alice, bob"),
+])
+def test_a_cast_without_a_known_character_exits_1(args, message):
+    out = run("plan", str(CAST), *args)
+    assert out.returncode == 1 and out.stdout == ""
+    assert message in out.stderr and len(out.stderr.strip().splitlines()) == 1
+
+
+def test_a_character_for_a_script_without_a_cast_exits_1():
+    out = run("plan", str(SEED), "--character", "bob")
+    assert out.returncode == 1 and "declares no characters" in out.stderr

@@ -450,7 +450,7 @@ def test_examples_parse_and_round_trip():
     assert examples, "examples/*.walk missing"
     for path in examples:
         script = parse(path.read_text(encoding="utf-8"))
-        assert script.commands, path
+        assert all(part.commands for part in script.parts()[:len(script.cast) or 1]), path
         assert parse(format_script(script)) == script, path
 
 

@@ -290,9 +290,15 @@ def _example_inputs(name):
 
 
 def test_examples_plan_cleanly():
+    from walkscript_addon.core.pipeline import generate_cast
     for path in sorted(EXAMPLES.glob("*.walk")):
-        plan = plan_of(path.read_text(), **_example_inputs(path.name))
-        assert plan_violations(plan) == [], path.name
+        text = path.read_text()
+        if parse(text).cast:              # each character's plan (examples/cast.walk)
+            plans = [g.plan for g in generate_cast(text, with_motion=False).members]
+        else:
+            plans = [plan_of(text, **_example_inputs(path.name))]
+        for plan in plans:
+            assert plan_violations(plan) == [], path.name
 
 
 def test_final_pair_of_one_command_starts_the_next_without_duplicates():

@@ -260,7 +260,7 @@ def _plan_command(args) -> int:
     except ScriptError as err:
         raise _Located(name, err) from None
     if args.json:
-        out = json.dumps(plan_to_json(plan, args.fps), indent=2) + "\n"
+        out = json.dumps(plan_to_json(plan, args.fps, args.character), indent=2) + "\n"
     else:
         out = format_table(plan, args.fps)
     if args.output:

@@ -19,13 +19,15 @@ def _vec(v) -> list:
     return [float(c) + 0.0 for c in v]
 
 
-def plan_to_json(plan: FootprintPlan, fps: float) -> dict:
+def plan_to_json(plan: FootprintPlan, fps: float, character: str = "") -> dict:
     """The documented JSON contract (docs/plan-json.md, README 'Plan JSON').
 
     ``fps`` is the scene's frames per second (fps / fps_base in Blender); frames are exact
     floats ``t * fps`` counted from frame_start (frame 0 here = the scene's frame_start).
     Plain dicts/lists/floats/strings only, in a fixed key order, so the same plan always
-    serialises to the same text (``json.dumps(..., indent=2)``).
+    serialises to the same text (``json.dumps(..., indent=2)``). ``character``: the cast
+    member the plan is of (a script with several characters, core/lang/cast.py), written
+    as the key ``character`` right after ``fps``; none for a script with one character.
     """
     fps = float(fps)
     if not math.isfinite(fps) or fps <= 0.0:
@@ -71,10 +73,11 @@ def plan_to_json(plan: FootprintPlan, fps: float) -> dict:
         "gait": f.gait,
     } for f in plan.footprints]
     fig = plan.figure
+    head = {"format": PLAN_FORMAT, "version": PLAN_VERSION, "fps": fps}
+    if character:
+        head["character"] = str(character)
     return {
-        "format": PLAN_FORMAT,
-        "version": PLAN_VERSION,
-        "fps": fps,
+        **head,
         "figure": {"height": float(fig.height), "hip_height": float(fig.hip_height),
                    "step_width": float(fig.step_width)},
         "start": float(plan.timeline.start),
