@@ -557,11 +557,11 @@ def test_a_camera_may_not_pass_the_latest_characters_end():
      "(e.g. 'bob: wait 5' to stand)"),
     ("gesture_after_its_own_end", HEAD + "alice: wait 9\nbob: wait 2\nbob: wave at 1 during 3\n",
      5, 16,
-     "this wave ends at 4 s, after the script's end at 2 s (its last command's): a gesture "
+     "this wave ends at 4 s, after bob's end at 2 s (bob's last command's): a gesture "
      "happens while the figure walks, turns or waits; end it sooner or add a 'wait'"),
     ("gesture_after_its_end_by_a_cue", HEAD + "alice: wait 9\nbob: wait 2\n"
                                               "bob: wave until alice.end\n", 5, 11,
-     "this wave ends at 9 s, after the script's end at 2 s (its last command's): a gesture "
+     "this wave ends at 9 s, after bob's end at 2 s (bob's last command's): a gesture "
      "happens while the figure walks, turns or waits; end it sooner or add a 'wait'"),
     ("cue_before_zero", HEAD + "alice: wait 2\nbob: wait 1 at alice.end - 3\n", 4, 16,
      "'at' resolves to -1 s: expected a time >= 0 s (t = 0 is the scene's first frame)"),

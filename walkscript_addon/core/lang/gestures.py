@@ -197,11 +197,12 @@ class TimedGesture:
 
 
 def resolve_gestures(script, timed, res, end: Fraction, objects: Optional[Objects] = None,
-                     audio=None) -> Tuple[TimedGesture, ...]:
+                     audio=None, who: str = "") -> Tuple[TimedGesture, ...]:
     """The gestures of ``script`` in absolute time, against the resolved commands
     ``timed`` (timeline.TimedCommand), the timeline's resolver ``res`` and the script's
     exact end ``end`` (the module doc has the rules); ``audio``: the sound strips' loudness
-    envelopes a talk listens to (lang/talk.py)."""
+    envelopes a talk listens to (lang/talk.py); ``who``: the character of a cast whose
+    gestures they are (lang/cast.py), for the messages."""
     from .timeline import anchor_text, fmt_time, fmt_vec, loc_of, place_span, unknown_object
     objects = dict(objects or {})
     out: List[TimedGesture] = []
@@ -252,11 +253,12 @@ def resolve_gestures(script, timed, res, end: Fraction, objects: Optional[Object
         if problem:
             raise ScriptError(problem, *where)
         if stop > end + Fraction(1, 10 ** 9):
-            raise ScriptError(f"this {g.kind} ends at {fmt_time(stop)} s, after the script's "
-                              f"end at {fmt_time(end)} s (its last command's): a gesture "
-                              f"happens while the figure walks, turns or waits; end it "
-                              f"sooner or add a 'wait'", *loc_of(tm.loc_until, tm.loc_during,
-                                                                  tm.loc_at, g.loc))
+            whose = (f"{who}'s end at {fmt_time(end)} s ({who}'s last command's)" if who
+                     else f"the script's end at {fmt_time(end)} s (its last command's)")
+            raise ScriptError(f"this {g.kind} ends at {fmt_time(stop)} s, after {whose}: a "
+                              f"gesture happens while the figure walks, turns or waits; end "
+                              f"it sooner or add a 'wait'", *loc_of(tm.loc_until, tm.loc_during,
+                                                                   tm.loc_at, g.loc))
         target = g.target
         if g.kind in ("point", "look"):
             tloc = loc_of(g.loc_target, g.loc)

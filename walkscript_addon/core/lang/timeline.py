@@ -372,7 +372,7 @@ def _span(cmd: Command, kind: str, prev_end: Fraction, prev_line: Optional[int],
 def resolve(script: Script, figure: Figure = Figure(), markers: Markers | None = None,
             strips: Strips | None = None, default_first_foot: str = "right",
             curves: Curves | None = None, fps: Optional[float] = None,
-            objects=None, audio=None, cues=None) -> Timeline:
+            objects=None, audio=None, cues=None, who: str = "") -> Timeline:
     """Resolve anchors and sequencing; raise ScriptError for infeasible or contradictory input.
 
     ``curves`` maps curve names to polylines (script coordinates) for ``walk along
@@ -381,7 +381,8 @@ def resolve(script: Script, figure: Figure = Figure(), markers: Markers | None =
     maps object names to script points, for ``look.at object(...)`` / ``point.at
     object(...)`` (lang/gestures.py); ``audio`` maps sound strip names to their loudness
     envelopes, for ``talk`` (lang/talk.py); ``cues`` maps the names of the characters
-    resolved before this one to their times (lang/cast.py), for ``at alice.end``.
+    resolved before this one to their times (lang/cast.py), for ``at alice.end``; ``who``
+    names the character of a cast this script is (for the messages).
     Feasibility of each walk in its time (speed limits) is checked by the planner.
     """
     if default_first_foot not in ("left", "right"):
@@ -534,7 +535,7 @@ def resolve(script: Script, figure: Figure = Figure(), markers: Markers | None =
     gestures = ()
     if script.gestures:
         from .gestures import resolve_gestures
-        gestures = resolve_gestures(script, timed, res, prev_end, objects, audio)
+        gestures = resolve_gestures(script, timed, res, prev_end, objects, audio, who)
     cameras = ()
     if getattr(script, "cameras", ()):
         from .camera import resolve_cameras
