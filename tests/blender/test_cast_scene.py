@@ -199,3 +199,55 @@ def test_a_character_taken_out_of_the_script_goes_with_it(ws, scene):
     assert {o.name for o in character.characters(scene)} == {"alice", "carol"}
     assert bpy.data.collections.get("bob") is None
     assert bpy.data.objects.get("cast.camera") is None
+
+
+PERFORMED = CAST.replace("character alice height 1.62 leftfirst",
+                         'character alice performer("Hero") leftfirst')
+
+
+def test_a_users_armature_performs_a_cast_member(ws, scene):
+    """alice on a Mixamo-named user armature, bob on the built-in figure: alice's feet on
+    her own footprints on the armature's own proportions, bob's start at her end; the
+    armature is the user's (never deleted), released when the script stops naming it."""
+    import performer_support as ps
+    character = mod(ws, "blender.character")
+    gen_mod = mod(ws, "blender.generate")
+    rig = ps.mixamo_rig("Hero")
+    block = bpy.data.texts.new("cast.walk")
+    block.from_string(PERFORMED)
+    res = generate(ws, PERFORMED, text_block=block.name)
+    assert res.armature is rig and res.generated.inputs.character == "alice"
+    assert res.generated.inputs.performer == "Hero"
+    c = ps.walk_checks(ws, rig, res)
+    assert c["contact"] <= 0.002 and c["lowest"] >= -0.002, (c["contact"], c["lowest"])
+    assert c["perf"].table["name"] == "mixamo"
+    height = c["perf"].proportions.height
+    assert res.generated.plan.figure.height == pytest.approx(height)
+    assert bpy.data.objects.get("alice") is None           # no built-in figure for her
+    assert {o.name for o in character.characters(scene)} == {"Hero", "bob"}
+    bob = character.generated_for(bpy.data.objects["bob"])
+    assert bob.timeline.commands[0].start == res.generated.timeline.end
+    assert bpy.data.objects.get("cast.camera") is not None
+    # Regenerate from the armature makes the cast again, leaking nothing
+    counts = character.counts()
+    for _ in range(2):
+        gen_mod.regenerate(rig, scene)
+    assert character.counts() == counts
+    assert character.inputs_of(rig).character == "alice"
+    # alice taken out of the script: the armature stays, its walk goes
+    generate(ws, "character bob\nbob: walk from(0,0,-3) to(0,0,3) during 6\n",
+             text_block=block.name)
+    assert bpy.data.objects.get("Hero") is rig
+    assert character.PERFORMER_KEY not in rig.keys()
+    assert rig.animation_data is None or "alice" not in rig.animation_data.nla_tracks
+
+
+def test_a_performer_the_scene_lacks_is_refused_at_its_line(ws, scene):
+    errors = mod(ws, "core.errors")
+    character = mod(ws, "blender.character")
+    counts = character.counts()
+    with pytest.raises(errors.ScriptError) as info:
+        generate(ws, PERFORMED)
+    assert (info.value.line, info.value.col) == (1, 17)      # its 'performer'
+    assert "character alice: there is no object 'Hero'" in info.value.message
+    assert character.counts() == counts

@@ -73,11 +73,27 @@ CASES = [
      "the first foot is given twice for character 'alice' ('rightfirst' at col 17, then "
      "'rightfirst'): give it once"),
     ('character_stray_word', 'character alice tall', 1, 17,
-     "expected 'height H', 'leftfirst', 'rightfirst' or end of line after 'character "
-     "alice', found 'tall'"),
+     "expected 'height H', 'performer(\"Armature\")', 'leftfirst', 'rightfirst' or end of "
+     "line after 'character alice', found 'tall'"),
     ('character_misspelled_clause', 'character alice hieght 1.6', 1, 17,
-     "expected 'height H', 'leftfirst', 'rightfirst' or end of line after 'character "
-     "alice', found 'hieght'; did you mean 'height'?"),
+     "expected 'height H', 'performer(\"Armature\")', 'leftfirst', 'rightfirst' or end of "
+     "line after 'character alice', found 'hieght'; did you mean 'height'?"),
+    ('character_performer_with_height', 'character alice performer("Rig") height 1.6', 1, 34,
+     "a performer brings its own height (measured from its rest pose): leave out 'height' "
+     "for character 'alice'"),
+    ('character_height_with_performer', 'character alice height 1.6 performer("Rig")', 1, 28,
+     "a performer brings its own height (measured from its rest pose): leave out 'height' "
+     "for character 'alice'"),
+    ('character_performer_shared', 'character alice performer("Rig")\ncharacter bob '
+     'performer("Rig")', 2, 15,
+     "the armature \"Rig\" already performs character 'alice': each character needs its "
+     "own"),
+    ('character_performer_twice', 'character alice performer("A") performer("B")', 1, 32,
+     "'performer' given twice for character 'alice'"),
+    ('character_performer_unquoted', 'character alice performer(Rig)', 1, 27,
+     "expected a quoted armature name after 'performer(', found 'Rig'"),
+    ('character_performer_empty', 'character alice performer("")', 1, 27,
+     "expected a non-empty armature name in 'performer(...)', found \"\""),
     ('character_declared_twice', 'character alice\n\ncharacter alice', 3, 11,
      "character 'alice' is declared twice (first on line 1)"),
     ('character_unknown_before_colon', 'character alice\ncarol: wait 2', 2, 1,

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable, List, Mapping, Optional, Tuple, Union
 
 import bpy
@@ -233,46 +233,70 @@ CAST_CAMERA_OWNER = "cast"             # the owner tag of a cast's scene camera
 
 def generate_cast(context, scene, inputs: GenerateInputs, report: Optional[Report] = None
                   ) -> CastResult:
-    """Every character of a cast script (core/lang/cast.py), each a built-in figure of
-    its own named after it (collection, armature, walk action, footprints, schedule,
-    stored inputs naming it), and the cameras of the script as one scene camera
-    ``cast.camera``. The whole cast is made again whichever member asks (its characters'
-    times hang on each other); each member keeps the footprint edits stored on it.
-    Everything that can fail runs before the scene changes."""
+    """Every character of a cast script (core/lang/cast.py) named after it (collection,
+    walk action, footprints, schedule, stored inputs naming it): a built-in figure of its
+    own, or the user armature its ``performer("...")`` names, measured and keyed as the
+    Performer field's armature is (blender/performers); and the cameras of the script as
+    one scene camera ``cast.camera``. The whole cast is made again whichever member asks
+    (its characters' times hang on each other); each member keeps the footprint edits
+    stored on it. Everything that can fail runs before the scene changes."""
     from ..core.body.camera_path import Subject, solve_cast
     from ..core.pipeline import generate_cast as core_cast
-    if inputs.performer:
-        raise ScriptError("this script has several characters, and each walks a built-in "
-                          "figure: set Performer to the built-in figure (a user armature "
-                          "per character is not built yet)", 1, 1)
-    names = [c.name for c in _cast_of(inputs.text)]
+    if inputs.performer and not inputs.character:
+        raise ScriptError("this script has several characters: a character's armature is "
+                          "named in the script (character alice performer(\"Rig\")); set "
+                          "Performer to the built-in figure", 1, 1)
+    cast_decl = _cast_of(inputs.text)
+    names = [c.name for c in cast_decl]
+    perfs = {}
+    for c in cast_decl:
+        if c.performer is not None:
+            try:
+                perfs[c.name] = _performer(scene, c.performer)
+            except ValueError as err:
+                raise ScriptError(f"character {c.name}: {err}",
+                                  *_line_col(c.loc_performer or c.loc)) from None
     edits = {}
     for n in names:
-        stored = character.stored_inputs(character.built_armature(n, scene))
+        stored = character.stored_inputs(character.find_armature(n, scene))
         if stored is not None and stored.character == n:
             edits[n] = stored.overrides
     if inputs.character:
         edits[inputs.character] = inputs.overrides
     stage_obj = None
-    for n in names:
-        stage_obj = stage.find(scene, inputs.stage, n, "")
-    cast = core_cast(inputs.replace(character="", overrides=()), edits=edits,
-                     first_frame=scene.frame_start)
-    built = [_Built(g.inputs.character, g, scene) for g in cast.members]
+    for c in cast_decl:
+        stage_obj = stage.find(scene, inputs.stage, c.name, c.performer or "")
+    cast = core_cast(inputs.replace(character="", overrides=(), performer="", roles=""),
+                     edits=edits, first_frame=scene.frame_start,
+                     figures={n: p.figure for n, p in perfs.items()},
+                     rigs={n: p.rig for n, p in perfs.items()})
+    built = []
+    for g in cast.members:
+        n = g.inputs.character
+        if n in perfs:
+            g = replace(g, inputs=g.inputs.replace(performer=perfs[n].obj_name))
+            built.append(_BuiltPerformer(n, g, scene, perfs[n], stage_obj))
+        else:
+            built.append(_Built(n, g, scene))
     track = None
     if cast.timeline.cameras:
-        subjects = {b.name: Subject(b.gen.motion, b.rig, b.rig.height) for b in built}
+        subjects = {b.name: Subject(b.gen.motion, b.rig, b.gen.plan.figure.height)
+                    for b in built}
         track = solve_cast(cast.timeline.cameras, cast.timeline.end, subjects,
                            aspect=camera.scene_aspect(scene))
 
     _object_mode(context)
     character.remove(CAST_CAMERA_OWNER)
     for gone in _former_members(scene, inputs.text_block, names):
+        character.release_performers(gone)
         character.remove(gone)
     members = []
     try:
         for b in built:
-            members.append(_replace_figure(context, scene, b, stage_obj, None))
+            if isinstance(b, _BuiltPerformer):
+                members.append(_replace_performer(scene, b, stage_obj, None))
+            else:
+                members.append(_replace_figure(context, scene, b, stage_obj, None))
         cam_obj = None
         if track is not None:
             coll = character.tag(bpy.data.collections.new(CAST_CAMERA_OWNER),
@@ -282,6 +306,7 @@ def generate_cast(context, scene, inputs: GenerateInputs, report: Optional[Repor
                                    seconds_to_frame(scene, np.asarray(track.times, float)))
     except Exception:
         for b in built:
+            character.release_performers(b.name)
             character.remove(b.name)
         character.remove(CAST_CAMERA_OWNER)
         raise
@@ -291,23 +316,29 @@ def generate_cast(context, scene, inputs: GenerateInputs, report: Optional[Repor
         m.frame_end = end_frame
     if report is not None:
         report({'INFO'}, f"cast of {len(built)}: " + "; ".join(
-            f"{b.name} {len(b.gen.timeline.commands)} command(s), "
+            f"{b.name}{' on ' + b.obj.name if isinstance(b, _BuiltPerformer) else ''} "
+            f"{len(b.gen.timeline.commands)} command(s), "
             f"{len(b.gen.plan.footprints)} footprints" for b in built)
             + f"; frames {scene.frame_start}..{end_frame:.6g}")
     return CastResult(members, cam_obj, cast, end_frame)
 
 
+def _line_col(loc) -> Tuple[int, int]:
+    return (loc.line, loc.col) if loc is not None else (1, 1)
+
+
 def _former_members(scene, text_block: str, names) -> List[str]:
     """Characters an earlier version of the same text block's cast made that the cast no
-    longer has (a character taken out of the script goes with it); none without a text
-    block (a batch script from a file: nothing tells its casts apart)."""
+    longer has (a character taken out of the script goes with it; a user armature that
+    performed one is released, its walk taken off it); none without a text block (a batch
+    script from a file: nothing tells its casts apart)."""
     if not text_block:
         return []
     out = []
     for obj in character.characters(scene):
         stored = character.stored_inputs(obj)
         if stored is not None and stored.character and stored.text_block == text_block \
-                and stored.character not in names and not stored.performer:
+                and stored.character not in names:
             out.append(stored.character)
     return out
 
@@ -349,43 +380,70 @@ def _perform_on_target(context, scene, inputs: GenerateInputs, name: str,
     is keyed where the stage puts it and the footprints are the stage's children
     (blender/stage.py). Everything that can fail runs before the scene changes."""
     from .performers import target
-    obj = scene.objects.get(inputs.performer)
-    if obj is None:
-        raise target.PerformerError(f"there is no object {inputs.performer!r} in scene "
-                                    f"{scene.name!r} to perform the walk")
-    perf = target.prepare(obj, inputs.roles)
+    perf = _performer(scene, inputs.performer, inputs.roles)
     gen = generate(inputs, figure=perf.figure, rig=perf.rig, first_frame=scene.frame_start)
-    motion = gen.motion
-    channels = target.channels(perf, stage.placed_for_performer(motion, stage_obj))
-    props = target.property_keys(perf)
-    frames = seconds_to_frame(scene, np.asarray(motion.times, dtype=float))
-    rows = schedule(gen, scene)
+    built = _BuiltPerformer(name, gen, scene, perf, stage_obj)
     cam_track = camera_track(gen, perf.rig, perf.figure.height, scene)
 
     _object_mode(context)
+    result = _replace_performer(scene, built, stage_obj, cam_track)
+    end_frame = _extend_frame_range(context, scene, gen, built.frames)
+    result.frame_end = end_frame
+    if report is not None:
+        report({'INFO'}, f"{name}: {target.describe(perf)}; {len(gen.timeline.commands)} "
+                         f"command(s), {len(gen.plan.footprints)} footprints, frames "
+                         f"{scene.frame_start}..{end_frame:.6g}")
+    return result
+
+
+def _performer(scene, obj_name: str, roles: str = ""):
+    """The user armature ``obj_name`` of ``scene``, checked and measured (target.prepare);
+    PerformerError when the scene has no such object or it cannot perform."""
+    from .performers import target
+    obj = scene.objects.get(obj_name)
+    if obj is None:
+        raise target.PerformerError(f"there is no object {obj_name!r} in scene "
+                                    f"{scene.name!r} to perform the walk")
+    return target.prepare(obj, roles)
+
+
+class _BuiltPerformer:
+    """Everything a walk on a user's armature keys, made before the scene is touched."""
+
+    def __init__(self, name: str, gen: Generated, scene, perf, stage_obj):
+        from .performers import target
+        self.name, self.gen, self.perf, self.rig = name, gen, perf, perf.rig
+        self.obj = scene.objects[perf.obj_name]
+        self.channels = target.channels(perf, stage.placed_for_performer(gen.motion,
+                                                                          stage_obj))
+        self.props = target.property_keys(perf)
+        self.frames = seconds_to_frame(scene, np.asarray(gen.motion.times, dtype=float))
+        self.rows = schedule(gen, scene)
+
+
+def _replace_performer(scene, built: _BuiltPerformer, stage_obj, cam_track) -> WalkResult:
+    """Key ``built`` on its user armature as character ``built.name`` (its generated data
+    replaced; the armature and its other actions and tracks are the user's)."""
+    name, gen, obj = built.name, built.gen, built.obj
     character.release_performers(name, keep=obj)
     character.remove(name, keep=(nla_layers.walk_action_of(name),))
     try:
         coll, fp_coll = _new_collections(scene, name)
         action, bag = nla_layers.prepare_walk(obj, name)
-        keyframes.write_channels(bag, frames, channels)
-        keyframes.write_constants(bag, float(frames[0]), props)
+        keyframes.write_channels(bag, built.frames, built.channels)
+        keyframes.write_constants(bag, float(built.frames[0]), built.props)
         nla_layers.place_walk(obj, name, action)
-        fps_objs = footprints.build(name, gen.plan, perf.rig, scene, fp_coll, stage_obj)
-        camera.build(name, cam_track, scene, coll, stage_obj, frames)
+        fps_objs = footprints.build(name, gen.plan, built.rig, scene, fp_coll, stage_obj)
+        camera.build(name, cam_track, scene, coll, stage_obj, built.frames)
         stage.remember(obj, stage_obj)
         obj[character.PERFORMER_KEY] = name
-        character.store_inputs(obj, inputs)
-        obj[character.SCHEDULE_KEY] = json.dumps(rows)
+        character.store_inputs(obj, gen.inputs)
+        obj[character.SCHEDULE_KEY] = json.dumps(built.rows)
     except Exception:
         character.remove(name)
         raise
-    end_frame = _extend_frame_range(context, scene, gen, frames)
-    if report is not None:
-        report({'INFO'}, f"{name}: {target.describe(perf)}; {len(gen.timeline.commands)} "
-                         f"command(s), {len(gen.plan.footprints)} footprints, frames "
-                         f"{scene.frame_start}..{end_frame:.6g}")
-    return WalkResult(obj, gen, action, coll, fps_objs, float(scene.frame_start), end_frame, rows)
+    return WalkResult(obj, gen, action, coll, fps_objs, float(scene.frame_start),
+                      float(seconds_to_frame(scene, gen.timeline.end)), built.rows)
 
 
 def regenerate(obj, scene, *, markers=None, strips=None, curves=None, objects=None,

@@ -137,13 +137,18 @@ def member_figure(character, inputs: GenerateInputs) -> Figure:
 def generate_cast(inputs: Union[GenerateInputs, str], *, with_motion: bool = True,
                   first_frame: float = 0.0, only: Optional[str] = None,
                   edits: Optional[Mapping[str, tuple]] = None, figure: Optional[Figure] = None,
-                  rig=None, script: Optional[Script] = None, **fields) -> CastGenerated:
+                  rig=None, script: Optional[Script] = None,
+                  figures: Optional[Mapping[str, Figure]] = None,
+                  rigs: Optional[Mapping[str, object]] = None, **fields) -> CastGenerated:
     """Every character of the cast script ``inputs.text``: each resolved (in the order its
     cross-character anchors ask), planned, and checked against the others for room
     (core/plan/clearance.py), before any motion is made; then the motion of each (of
     ``only`` alone when given: the others then have none). ``edits``: each member's
-    footprint edits by name (``inputs.overrides`` are ``inputs.character``'s); ``figure``
-    and ``rig``: ``only``'s (a performer), the others get the built-in figure.
+    footprint edits by name (``inputs.overrides`` are ``inputs.character``'s); ``figures``
+    and ``rigs``: the measured figure and rig of the characters a user armature performs
+    (``performer("...")``, measured by the front end), by name; ``figure`` and ``rig``:
+    ``only``'s the same way. The others (and a performer the front end did not measure,
+    as in the core's CLI) walk the built-in figure of their height.
     ScriptError for any bad input, as generate."""
     from .lang.cast import resolve_cast
     from .plan.clearance import check_clearance
@@ -160,8 +165,12 @@ def generate_cast(inputs: Union[GenerateInputs, str], *, with_motion: bool = Tru
     edits = dict(edits or {})
     if inputs.character and inputs.overrides:
         edits[inputs.character] = inputs.overrides
-    figures = {c.name: (figure if figure is not None and c.name == only
-                        else member_figure(c, inputs)) for c in script.cast}
+    rigs = dict(rigs or {})
+    figures = {c.name: (figure if figure is not None and c.name == only else
+                        (figures or {}).get(c.name) or member_figure(c, inputs))
+               for c in script.cast}
+    if rig is not None and only is not None:
+        rigs[only] = rig
     cast_tl = resolve_cast(script, figures, inputs.markers, inputs.strips, inputs.first_foot,
                            inputs.curves, inputs.fps, inputs.objects, inputs.audio)
     plans = []
@@ -179,6 +188,6 @@ def generate_cast(inputs: Union[GenerateInputs, str], *, with_motion: bool = Tru
         own = inputs.replace(character=c.name, overrides=tuple(edits.get(c.name, ())))
         motion = None
         if with_motion and (only is None or c.name == only):
-            motion = _motion(plan, own, rig if c.name == only else None)
+            motion = _motion(plan, own, rigs.get(c.name))
         members.append(Generated(own, c.script, tl, plan, motion))
     return CastGenerated(inputs, script, cast_tl, tuple(members))

@@ -234,15 +234,18 @@ class Script:
 
 @dataclass(frozen=True)
 class Character:
-    """``character alice [height 1.62] [leftfirst|rightfirst]`` and the lines written
-    ``alice: ...``: its own commands and gestures, as a Script of its own."""
+    """``character alice [height 1.62 | performer("Rig")] [leftfirst|rightfirst]`` and the
+    lines written ``alice: ...``: its own commands and gestures, as a Script of its own."""
     name: str
     height: Optional[float] = None        # metres (None: the front end's height)
     first_foot: Optional[str] = None      # 'left' | 'right' | None (the default)
     script: Script = Script()
+    performer: Optional[str] = None       # a user armature's object name (None: the
+    #                                       built-in figure); the front end measures it
     loc: Loc = _loc()                     # the 'character' keyword
     loc_name: Loc = _loc()
     loc_height: Loc = _loc()
+    loc_performer: Loc = _loc()
 
 
 # ---------------------------------------------------------------------------------------
@@ -1087,8 +1090,9 @@ def parse(text: str) -> Script:
     from .camera import check_subjects
     cameras = [replace(c, after=0) for c in check_subjects(cameras, tuple(cast))]
     members = tuple(Character(name, decl["height"], decl["first_foot"], part.script(),
-                              loc=kw.loc, loc_name=decl["loc_name"],
-                              loc_height=decl["loc_height"])
+                              decl["performer"], loc=kw.loc, loc_name=decl["loc_name"],
+                              loc_height=decl["loc_height"],
+                              loc_performer=decl["loc_performer"])
                     for name, (part, kw, decl) in cast.items())
     return Script(cameras=tuple(cameras), cast=members)
 
@@ -1101,7 +1105,7 @@ def _cast_names(cast) -> str:
 _RESERVED = set(COMMANDS + GESTURES + ALL_CLAUSES + UNITS + _NON_FINITE) | {
     "camera", "character", "cast", "from", "to", "via", "along", "curve", "marker", "strip",
     "object", "markers", "on", "height", "line", "start", "end", "follow", "offset", "blend",
-    "reversed", "left", "right"}
+    "reversed", "left", "right", "performer"}
 
 
 def _parse_character(p: _LineParser, kw: _Tok, cast) -> Tuple[str, dict]:
@@ -1119,12 +1123,28 @@ def _parse_character(p: _LineParser, kw: _Tok, cast) -> Tuple[str, dict]:
         first = cast[name][1]
         raise p.fail(name_tok, f"character '{name}' is declared twice (first on line "
                                f"{first.line})")
-    decl = {"height": None, "first_foot": None, "loc_name": name_tok.loc, "loc_height": None}
+    decl = {"height": None, "first_foot": None, "loc_name": name_tok.loc, "loc_height": None,
+            "performer": None, "loc_performer": None}
     foot_tok: Optional[_Tok] = None
     while True:
         tok = p.take()
         if tok.kind == "eol":
             return name, decl
+        if tok.is_word("performer") and decl["loc_performer"] is None:
+            if decl["loc_height"] is not None:
+                raise p.fail(tok, f"a performer brings its own height (measured from its rest "
+                                  f"pose): leave out 'height' for character '{name}'")
+            decl["performer"], decl["loc_performer"] = p.name(tok, "armature name"), tok.loc
+            taken = [n for n, (_, _, d) in cast.items() if d["performer"] == decl["performer"]]
+            if taken:
+                raise p.fail(tok, f"the armature \"{decl['performer']}\" already performs "
+                                  f"character '{taken[0]}': each character needs its own")
+            continue
+        if tok.is_word("performer"):
+            raise p.fail(tok, f"'performer' given twice for character '{name}'")
+        if tok.is_word("height") and decl["loc_performer"] is not None:
+            raise p.fail(tok, f"a performer brings its own height (measured from its rest "
+                              f"pose): leave out 'height' for character '{name}'")
         if tok.is_word("height") and decl["loc_height"] is None:
             value, first, text = p.number("'height'", " (metres)")
             if not MIN_HEIGHT <= value <= MAX_HEIGHT:
@@ -1141,10 +1161,11 @@ def _parse_character(p: _LineParser, kw: _Tok, cast) -> Tuple[str, dict]:
             raise p.fail(tok, f"'{tok.text}' given twice for character '{name}' (first at "
                               f"col {decl['loc_height'].col})")
         else:
-            hint = _suggest(tok.text, ("height", "leftfirst", "rightfirst")) \
+            hint = _suggest(tok.text, ("height", "performer", "leftfirst", "rightfirst")) \
                 if tok.kind == "word" else ""
-            raise p.fail(tok, f"expected 'height H', 'leftfirst', 'rightfirst' or end of line "
-                              f"after 'character {name}', found {tok.found()}{hint}")
+            raise p.fail(tok, f"expected 'height H', 'performer(\"Armature\")', 'leftfirst', "
+                              f"'rightfirst' or end of line after 'character {name}', found "
+                              f"{tok.found()}{hint}")
 
 
 # ---------------------------------------------------------------------------------------
@@ -1279,6 +1300,8 @@ def format_script(script: Script) -> str:
             text = f"character {c.name}"
             if c.height is not None:
                 text += f" height {_num(c.height)}"
+            if c.performer is not None:
+                text += f" performer({_quote(c.performer)})"
             if c.first_foot is not None:
                 text += f" {c.first_foot}first"
             lines.append((_line_of(c), text))
