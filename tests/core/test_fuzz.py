@@ -33,7 +33,7 @@ VALID = [
     'bob: walk from(0,0,-5) to(0,0,5) at alice.end during 10\n'
     'bob: wave at alice.line(3).end - 2 during 2\ncamera follow alice during 5\n'
     'camera at(0,1.6,8) look.at bob\n',
-    'CHARACTER bob RIGHTFIRST HEIGHT 1.8\ncharacter Ann\n# bob first\n'
+    'CHARACTER bob RIGHTFIRST HEIGHT 1.8\ncharacter Ann Performer("Ann rig")\n# bob first\n'
     'Ann: walk from(0,0,3) via(2,0,3) at bob.line(7).start + 12f to(4,0,3) during 6\n'
     'Ann: turn.to(0,0,1)\nAnn :nod during bob.line(7)\n'
     '  bob:  wait until Ann.start + 0.5s # hold\n'
@@ -243,9 +243,12 @@ def _mostly(good, bad):
     return pick()
 
 
-CAST_MODIFIERS = _mostly(["", "", " height 1.62 leftfirst", " rightfirst", " height 1.8"],
+CAST_MODIFIERS = _mostly(["", "", " height 1.62 leftfirst", " rightfirst", " height 1.8",
+                          ' performer("Hero") leftfirst'],
                          [" height 9", " tall", " leftfirst rightfirst", " height",
-                          " height 1.8 height 1.7", " height 1.6s"])
+                          " height 1.8 height 1.7", " height 1.6s", ' performer(Hero)',
+                          ' performer("Hero") height 1.7', ' performer("")',
+                          ' performer("A") performer("B")', " performer"])
 CAST_BAD_DECLS = st.sampled_from(["character walk", "character", "character 3",
                                   "alice: character bob", "character alice"])
 CAST_CUES = _mostly(
