@@ -117,3 +117,22 @@ def test_a_changed_frame_rate_is_flagged_and_resync_rekeys_at_it(ws, scene):
     assert ws.blender.character.schedule_of(obj)[0]["end_frame"] == pytest.approx(91)
     assert not [e for e in draw("WALKSCRIPT_PT_sync").log
                 if e[0] == "label" and e[1].startswith("moved:")]
+
+
+def test_a_cast_says_who_is_in_it_and_which_first_foot_each_walk_takes(ws, scene):
+    body = ("character alice leftfirst\ncharacter bob\n"
+            "alice: walk from(0,0,0) to(2,0,0) during 3\n"
+            "bob: walk from(0,0,3) to(2,0,3) during 3\n")
+    assert generate(scene, body, first_foot='right') == {'FINISHED'}
+    labels = draw("WALKSCRIPT_PT_main").labels()
+    assert ("cast of 2: alice, bob; each its own figure (the Character field is not used)"
+            in labels)
+    assert "line 3: leftfirst overrides First Foot (Right)" in labels   # alice's own
+    assert not any("line 4" in t for t in labels)
+    assert bpy.data.objects.get("walker") is None
+    # and it is true: alice starts on her left foot, bob on the panel's right
+    character = ws.blender.character
+    for name, foot in (("alice", "left"), ("bob", "right")):
+        gen = character.generated_for(bpy.data.objects[name])
+        first = min((f for f in gen.plan.footprints if f.command == 0), key=lambda f: f.index)
+        assert first.foot == foot, name

@@ -74,11 +74,20 @@ def script_notes(text: Optional[str], first_foot: str) -> List[Tuple[str, str]]:
 def _notes(script, first_foot: str) -> List[Tuple[str, str]]:
     if not any(part.commands for part in script.parts()):
         return [('INFO', NO_COMMANDS)]
+    cast_note = []
     if script.cast:           # each character's walks (its own first foot overrides too)
+        names = ", ".join(c.name + (f" (on {c.performer})" if c.performer else "")
+                          for c in script.cast)
+        cast_note = [('COMMUNITY', f"cast of {len(script.cast)}: {names}; each its own "
+                                   f"figure (the Character field is not used)")]
         walks = [replace(c, first_foot=c.first_foot or m.first_foot)
                  for m in script.cast for c in m.script.commands if isinstance(c, Walk)]
     else:
         walks = [c for c in script.commands if isinstance(c, Walk)]
+    return cast_note + _first_foot_notes(walks, first_foot)
+
+
+def _first_foot_notes(walks, first_foot: str) -> List[Tuple[str, str]]:
     if not walks:
         return []
     own = [w for w in walks if w.first_foot is not None]
