@@ -8,7 +8,9 @@ armature and its segment meshes, a child collection ``<name>.footprints`` with t
 footprint empties, one action ``<name>.walk``. The armature object and the walk action
 are kept and refilled, so the animator's NLA tracks and edit layers stay
 (blender/nla_layers.py). The armature goes on its stage with the transform the user
-gave the character kept (blender/stage.py).
+gave the character kept (blender/stage.py). A script with several characters
+(core/lang/cast.py) makes every one of them so, and one scene camera for the cast
+(``generate_cast``; docs/blender.md, "Several characters").
 """
 from __future__ import annotations
 
@@ -124,6 +126,8 @@ def generate_walk(scene_or_context, inputs: Union[GenerateInputs, str], *,
     (markers/strips not given are read from the scene: :func:`scene_inputs`). The motion
     is always made at the scene's frame rate.
     Raises ScriptError (scene untouched) for a bad script or an infeasible walk.
+    A cast script (``character ...`` lines) makes the whole cast (generate_cast) and
+    returns the member ``inputs.character`` or ``name`` names, else the first declared.
     """
     scene, context = _scene_and_context(scene_or_context)
     if context.scene != scene:
