@@ -535,20 +535,9 @@ class _LineParser:
                 raise self.fail(tok, f"expected 'start' or 'end' after 'strip(...).', found "
                                      f"{tok.found()}")
             edge = tok.value
-        offset = 0.0
-        op = self.peek()
-        if op.is_punct("+", "-"):
-            self.take()
-            nxt = self.peek()
-            if nxt.is_punct("+", "-"):
-                raise self.fail(nxt, f"expected a number after '{op.text}', found "
-                                     f"{nxt.found()}")
-            value, _, _ = self.seconds(f"'{op.text}'", " (an offset in seconds)", "an offset")
-            offset = negate(value) if op.value == "-" else value
-            if edge == "span":
-                raise self.fail(op, "an offset cannot follow 'during strip(...)': the span is "
-                                    "the strip's own start and end; write e.g. "
-                                    "'at strip(\"s\") + 0.5 until strip(\"s\")'")
+        offset = self.offset(edge, "an offset cannot follow 'during strip(...)': the span is "
+                                   "the strip's own start and end; write e.g. "
+                                   "'at strip(\"s\") + 0.5 until strip(\"s\")'")
         return Anchor(kind, name, "time" if kind == "marker" else edge, offset, kw.loc)
 
     def is_cue(self) -> bool:
@@ -598,13 +587,15 @@ class _LineParser:
             raise self.fail(tok, f"expected 'start', 'end' or 'line(N)' after "
                                  f"'{name_tok.text}.' (another character's times), found "
                                  f"{tok.found()}")
-        offset = self.offset(edge, f"'during {name_tok.text}.line({line})'")
+        offset = self.offset(edge, f"an offset cannot follow 'during {name_tok.text}.line("
+                                   f"{line})': the span is its own start and end")
         anchor = Anchor("character", name_tok.text, edge, offset, name_tok.loc, line)
         self.cues.append(anchor)
         return anchor
 
-    def offset(self, edge: str, span_text: str) -> Union[float, Quantity]:
-        """An optional ``+ off`` / ``- off`` after an anchor (none after a span)."""
+    def offset(self, edge: str, after_span: str) -> Union[float, Quantity]:
+        """An optional ``+ off`` / ``- off`` after an anchor; after a span (edge 'span')
+        it is refused with the message ``after_span``."""
         op = self.peek()
         if not op.is_punct("+", "-"):
             return 0.0
@@ -614,8 +605,7 @@ class _LineParser:
             raise self.fail(nxt, f"expected a number after '{op.text}', found {nxt.found()}")
         value, _, _ = self.seconds(f"'{op.text}'", " (an offset in seconds)", "an offset")
         if edge == "span":
-            raise self.fail(op, f"an offset cannot follow {span_text}: the span is its own "
-                                f"start and end")
+            raise self.fail(op, after_span)
         return negate(value) if op.value == "-" else value
 
     def time(self, clause: _Tok, edge: str) -> Time:
@@ -1204,13 +1194,17 @@ def _time(clause: str, value: Time) -> str:
     text = f"{clause} {value.kind}({_quote(value.name)})"
     if value.kind == "strip" and value.edge != default:
         text += f".{value.edge}"
-    off = value.offset
-    if magnitude(off) != 0.0 and clause == "during":
+    if magnitude(value.offset) != 0.0 and clause == "during":
         raise ValueError(f"cannot write an offset on 'during strip(...)': {value!r}")
+    return text + _offset(value.offset)
+
+
+def _offset(off) -> str:
+    """An anchor's offset as written after it: '', ' + 0.5', ' - 12.0f'."""
     if magnitude(off) != 0.0 or isinstance(off, Quantity):
         sign = "-" if magnitude(off) < 0 else "+"
-        text += f" {sign} {written(negate(off) if magnitude(off) < 0 else off)}"
-    return text
+        return f" {sign} {written(negate(off) if magnitude(off) < 0 else off)}"
+    return ""
 
 
 def _cue(clause: str, value: Anchor) -> str:
@@ -1226,13 +1220,9 @@ def _cue(clause: str, value: Anchor) -> str:
         text = f"{value.name}.line({value.line})"
         if value.edge != default:
             text += f".{value.edge}"
-    off = value.offset
-    if magnitude(off) != 0.0 and clause == "during":
+    if magnitude(value.offset) != 0.0 and clause == "during":
         raise ValueError(f"cannot write an offset on a span: {value!r}")
-    if magnitude(off) != 0.0 or isinstance(off, Quantity):
-        sign = "-" if magnitude(off) < 0 else "+"
-        text += f" {sign} {written(negate(off) if magnitude(off) < 0 else off)}"
-    return text
+    return text + _offset(value.offset)
 
 
 def _clauses(timing: Timing, first_foot: Optional[str] = None) -> str:
