@@ -43,7 +43,12 @@ Pipeline (all vectorised over frames):
      model's own choice, so where it would overreach it is pulled in toward the hip
      instead (a soft saturation of the hip-ankle distance at the reach, tightening near
      lift-off and landing to just beyond the planted reach, which the drop guarantees
-     there, so the swing meets the rockers' poses exactly and stays reachable).
+     there, so the swing meets the rockers' poses exactly and stays reachable). Its
+     softness in mid-swing is ``SWING_REACH_SOFT``, or ``SWING_SOFT_SHARE`` of the
+     swing's overreach (how far its own path would go past the reach, found on the
+     pelvis grid) where that is more: the long brisk strides of a short brisk walk's
+     ramp-up, with the pelvis still lagging, run the foot ~10 cm past the reach, and a
+     1 cm softness snapped the knee from 70 deg to straight in ~0.1 s (> 20 rad/s).
 5. Legs: ``ik.leg_ik`` (exact ankle position and foot orientation; knee along the foot).
 6. Upper body, coupled to the legs' phases:
    - arms swing opposite to the same-side leg, amplitude 9.88 RV deg (Boulic), a little
@@ -107,6 +112,7 @@ SWING_MIN_KNEE = np.radians(5.3)   # a swinging leg is pulled in before it strai
 SWING_END_MARGIN = 0.001         # m: near lift-off/landing the swing reach is planted reach + this
 SWING_END_SOFT = 0.0003          # m, softness there
 SWING_REACH_SOFT = 0.01          # m, softness of the swing foot's pull-in at full reach
+SWING_SOFT_SHARE = 0.3           # ... at least this share of the swing's overreach (m per m)
 SWING_PULL_EDGE = 0.15           # swing fraction over which the pull-in fades at both ends
 PELVIS_GRID_DT = 1 / 60           # s, internal grid of the reach drop (frame-rate independent)
 MIN_KNEE_FLOOR = np.radians(0.5)  # frames: the drop interpolated from the grid never leaves less
@@ -469,6 +475,28 @@ def _smooth_drop(t: np.ndarray, need: np.ndarray) -> np.ndarray:
     return np.maximum(gait.gaussian_smooth(t, env, DROP_SMOOTH), need)
 
 
+def _swing_overreach(rig: Rig, models, grid: np.ndarray, grid_root, g_drop, grid_R,
+                     grid_feet) -> dict:
+    """Per foot, per swing (indexed by the footprint it leaves, as gait.foot_tracks): how
+    far (m) the swing's own ankle path goes past the swing reach (``SWING_MIN_KNEE``) at
+    its farthest, 0 if it never does; found on the pelvis grid (after its reach drop),
+    so it is the same at any frame rate."""
+    out = {}
+    root = grid_root.copy()
+    root[:, 1] -= g_drop
+    for s, side in (("l", "left"), ("r", "right")):
+        f = grid_feet[side]
+        hip = hip_positions(rig, root, grid_R, s)
+        L = np.linalg.norm(f.ankle - hip, axis=1)
+        fm = models[side]
+        k = np.clip(np.searchsorted(fm.strike, grid, "right") - 1, 0, len(fm.strike) - 1)
+        over = np.zeros(len(fm.strike))
+        sw = f.state == gait.SWING
+        np.maximum.at(over, k[sw], L[sw] - max_reach(rig, s, SWING_MIN_KNEE))
+        out[side] = over
+    return out
+
+
 RUN_EDGE_SAMPLES = (0.0, 0.002, 0.004, 0.008, 0.012)   # s before a run's toe-offs / after strikes
 
 
@@ -546,6 +574,8 @@ def build_motion(plan: FootprintPlan, fps: float, rig: Rig | None = None, *,
     root += np.interp(times, grid, grid_lead)[:, None] * _forward(heading)
     need = _reach_need(rig, plan, root, root_R, feet, times, MIN_KNEE_FLOOR)
     root[:, 1] -= np.maximum(np.interp(times, grid, g_drop), need)
+    overreach = _swing_overreach(rig, models, grid, grid_root, g_drop, grid_pelvis_R,
+                                 grid_signals["feet"])
     ankles = {}
     for s, side in (("l", "left"), ("r", "right")):
         f = feet[side]
@@ -565,7 +595,15 @@ def build_motion(plan: FootprintPlan, fps: float, rig: Rig | None = None, *,
             k_mid = np.maximum(SWING_MIN_KNEE, k_end)
             r = (win * np.sqrt(a_ * a_ + b_ * b_ + 2 * a_ * b_ * np.cos(k_mid)) + (1 - win) * (
                 np.sqrt(a_ * a_ + b_ * b_ + 2 * a_ * b_ * np.cos(k_end)) + SWING_END_MARGIN))
-        soft_w = win * SWING_REACH_SOFT + (1 - win) * SWING_END_SOFT
+        # the softness grows with the swing's overreach: a path that runs far past the
+        # reach (a long brisk stride while the pelvis still lags, as in the ramp-up of a
+        # short brisk walk) is pulled in from further out, so the knee does not snap
+        # straight within a frame or two as the target sweeps into the saturation
+        fm = models[side]
+        k = np.clip(np.searchsorted(fm.strike, np.minimum(times, plan.timeline.end), "right") - 1,
+                    0, len(fm.strike) - 1)
+        mid_soft = np.maximum(SWING_REACH_SOFT, SWING_SOFT_SHARE * overreach[side][k])
+        soft_w = win * mid_soft + (1 - win) * SWING_END_SOFT
         soft = r - soft_w * np.logaddexp(0.0, (r - L) / soft_w)
         L_new = np.where(f.state == gait.SWING, np.minimum(soft, L), L)
         ankles[side] = hip + d * (L_new / np.maximum(L, 1e-12))[:, None]
