@@ -372,6 +372,46 @@ def test_property_walks_keep_every_rule(text, fps):
     assert metrics.max_axis_speed(m).max() <= MAX_AXIS_SPEED
 
 
+# Short brisk walks: 4 walking steps of ~0.9 m near the fastest cadence (an end turn's
+# steps on the spot take their share of the time, so an about-face puts a 3-3.5 m walk
+# of the property test's range there; a straight one is there near its shortest time).
+# The first full stride swings the foot ~10 cm past the leg's reach while the pelvis
+# still lags, and the swing's 1 cm pull-in softness snapped the knee from ~70 deg to
+# straight in ~0.1 s: l_knee_flex 20.2 rad/s at 30 fps (found by the property test),
+# 22.7 at 60 fps. The pull-in's softness now grows with the swing's overreach.
+BRISK_SHORT = [
+    "walk from(0,0,0) to(0.000,0,3.250) during4.188 leftfirst\nturn.to(0.0000,0,-1.0000)\n",
+    "walk from(0,0,0) to(0.000,0,3.250) during4.187 rightfirst\nturn.to(0.0000,0,-1.0000)\n",
+    "walk from(0,0,0) to(0.000,0,3.000) during4.149 leftfirst\nturn.to(0.0000,0,-1.0000)\n",
+    "walk from(0,0,0) to(0.000,0,3.250) during4.310 leftfirst\nturn.to(0.0000,0,-1.0000)\n",
+    "walk from(0,0,0) to(0.000,0,3.250) during4.064 leftfirst\nturn.to(0.0000,0,-1.0000)\n",
+    "walk from(0,0,0) to(0,0,3.25) during2.845 leftfirst\n",
+]
+
+
+@pytest.mark.parametrize("text", BRISK_SHORT)
+@pytest.mark.parametrize("fps", [24.0, 30.0, 60.0])
+def test_short_brisk_walk_swing_knee_stays_below_the_bound(text, fps):
+    m, _ = motion_of(text, fps)
+    speed = metrics.max_axis_speed(m)
+    j = int(np.argmax(speed))
+    assert speed[j] <= MAX_AXIS_SPEED, (m.axis_names[j], speed[j])
+    # with room to spare (before: up to 22.7 rad/s; after: below 16 over a dense sweep)
+    assert speed[j] <= 0.85 * MAX_AXIS_SPEED, (m.axis_names[j], speed[j])
+
+
+def test_comfortable_walk_keeps_the_plain_swing_pull_in(monkeypatch):
+    """The pull-in's softness widens only for a swing that overreaches by more than
+    SWING_REACH_SOFT / SWING_SOFT_SHARE: the seed walk is exactly what it was."""
+    from walkscript_addon.core.body import motion_builder as mb
+    plan = generate(SEED, with_motion=False).plan
+    m = build_motion(plan, 30.0, RIG)
+    monkeypatch.setattr(mb, "SWING_SOFT_SHARE", 0.0)
+    plain = build_motion(plan, 30.0, RIG)
+    assert np.array_equal(m.angles, plain.angles)
+    assert np.array_equal(m.root_position, plain.root_position)
+
+
 # ------------------------------------------------------------------ gait shape (docs/gait.md)
 
 @pytest.mark.parametrize("name", ["seed", "end180"])
