@@ -381,7 +381,11 @@ def test_property_walks_keep_every_rule(text, fps):
 # 22.7 at 60 fps. The pull-in's softness now grows with the swing's overreach.
 BRISK_SHORT = [
     "walk from(0,0,0) to(0.000,0,3.250) during4.188 leftfirst\nturn.to(0.0000,0,-1.0000)\n",
-    "walk from(0,0,0) to(0.000,0,3.250) during4.187 rightfirst\nturn.to(0.0000,0,-1.0000)\n",
+    # a dense sweep's worst (3-8 m, the property test's durations, end turns 90/-90/180):
+    # 22.9 rad/s at 60 fps, 18.4 at 24, 19.2 at 30; a 90 deg end turn's 16.9
+    "walk from(0,0,0) to(2.995,0,-1.262) during4.244 leftfirst\nturn.to(-0.9216,0,0.3882)\n",
+    "walk from(0,0,0) to(2.521,0,1.847) during4.293 leftfirst\nturn.to(-0.8067,0,-0.5910)\n",
+    "walk from(0,0,0) to(-3.107,0,-0.334) during4.217 leftfirst\nturn.to(-0.1068,0,0.9943)\n",
     "walk from(0,0,0) to(0.000,0,3.000) during4.149 leftfirst\nturn.to(0.0000,0,-1.0000)\n",
     "walk from(0,0,0) to(0.000,0,3.250) during4.310 leftfirst\nturn.to(0.0000,0,-1.0000)\n",
     "walk from(0,0,0) to(0.000,0,3.250) during4.064 leftfirst\nturn.to(0.0000,0,-1.0000)\n",
