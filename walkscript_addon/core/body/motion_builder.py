@@ -80,7 +80,10 @@ Pipeline (all vectorised over frames):
 Angular speed: every axis stays below ``MAX_AXIS_SPEED`` = 20 rad/s for walks within
 the planner's feasible range (no pops; tests check it at 24, 30 and 60 fps). At a
 comfortable speed the fastest axis (the knee) stays near 10 rad/s; the bound is
-approached only by the swing knee of the briskest walks near the Froude limit.
+approached only by the swing knee of the briskest walks near the Froude limit. (Short
+brisk walks - four ~0.9 m steps near the fastest cadence, e.g. 3-3.5 m ending in an
+about-face - once reached 23 rad/s at 60 fps in their first full stride; with the
+swing pull-in's overreach-sized softness a dense sweep of them stays below 16.)
 """
 from __future__ import annotations
 
