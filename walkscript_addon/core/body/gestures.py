@@ -37,7 +37,7 @@ from ..errors import ScriptError
 from ..figure import REFERENCE_HEIGHT
 from . import gait, talk
 from .rig import Rig
-from .rotations import rotation_yxz, stack_dot
+from .rotations import euler_between, rotation_yxz, stack_dot
 
 # ---- the numbers (docs/language.md, "Gestures": why each is what it is) ----------------
 BLEND = {"wave": 0.5, "point": 0.4, "look": 0.4,   # s: rise and fall of the weight
@@ -143,6 +143,12 @@ class Layer:
         self.scale = rig.height / REFERENCE_HEIGHT
         self._torso: Dict[int, np.ndarray] = {}
         self.driven: List[tuple] = []           # (gesture, axis ids, samples) for check()
+        # the looks a bow, a nod or a talk's nods overlaps: fitted on the head's axes
+        # (fit_head) into what those gestures and the walk leave of each axis's range
+        heads = [it for it in self.items if it[0].kind in ("bow", "nod", "talk")]
+        self.fitted = [it for it in self.of("look")
+                       if any(h[0].start < it[0].end and it[0].start < h[0].end
+                              for h in heads)]
 
     def of(self, *kinds):
         return [it for it in self.items if it[0].kind in kinds]
@@ -201,6 +207,7 @@ class Layer:
             hi = np.maximum(0.0, math.radians(LOOK_TWIST_MAX) - g)
             base = thorax_yaw
             for tg, w, inside in looks:
+                self._torso[id(tg)] = thorax_yaw      # the chest before this look's share
                 yaw, _ = self._aim(tg, ps, inside)
                 delta = _unwrapped(_wrap(yaw - base), inside)      # from the walk's chest
                 extra = soft_clip(np.abs(delta) - math.radians(LOOK_HEAD_ALONE), 0.0,
@@ -211,15 +218,19 @@ class Layer:
                                     inside))
         self._lean = lean
         self._thorax_yaw = thorax_yaw
+        self._thorax_F = thorax_F
         return thorax_yaw, lean
 
     def head(self, head_yaw, head_pitch, root, root_R, W_thorax):
         """The head's world yaw and pitch: the looks, then the bows and nods on top."""
         head_yaw = np.array(head_yaw, dtype=float) * np.ones(len(self.t))
         head_pitch = np.array(head_pitch, dtype=float) * np.ones(len(self.t))
-        looks = self.of("look")
+        fitted = [id(it[0]) for it in self.fitted]
+        looks = [it for it in self.of("look") if id(it[0]) not in fitted]
+        if looks or self.fitted:
+            _, _, self._ps = self._chain(root, root_R, W_thorax)
         if looks:
-            _, _, ps = self._chain(root, root_R, W_thorax)
+            ps = self._ps
             for tg, w, inside in looks:
                 yaw, pitch = self._aim(tg, ps, inside)
                 # the head turns up to LOOK_HEAD_YAW from the chest and pitches within
@@ -231,6 +242,7 @@ class Layer:
                 aim_pitch = soft_clip(pitch, lo, hi)
                 head_yaw = head_yaw + w * _wrap(aim_yaw - head_yaw)
                 head_pitch = head_pitch + w * (aim_pitch - head_pitch)
+        before = head_pitch
         for tg, w, inside in self.of("bow"):
             head_pitch = head_pitch + np.radians(BOW_DEPTH) * np.where(
                 inside, bow_shape(self.t, tg.start, tg.end), 0.0)
@@ -241,7 +253,52 @@ class Layer:
         for tg, w, inside in self.of("talk"):                    # body/talk.py
             head_pitch = head_pitch + talk.nod_pitch(self.t, tg.nods, tg.start, tg.end)
             self.driven.append((tg, ("skullbase_nod",), inside))
+        self._nods = head_pitch - before          # the bows', nods' and talks' pitch
         return head_yaw, head_pitch
+
+    def fit_head(self, e: np.ndarray, W_neck: np.ndarray, W_head: np.ndarray) -> np.ndarray:
+        """The skull's Euler angles ``e`` (n, 3 about x: nod, y: turn, z: tilt, as
+        build_motion reads them from W_neck and W_head) with the looks a bow, a nod or a
+        talk overlaps (``fitted``) made on the head's own axes: the look's aim, found in the
+        neck's frame (turn, then nod, no tilt), saturated softly at the look's reach and at
+        what is left of the nod's range after the other gestures' pitch, is blended with
+        the head those gestures and the walk make (the head carried by the chest before the
+        look's torso share), and their pitch added on top. Both ends of the blend are inside
+        every head axis's limits, so the blend is too; at the look's ends (w = 0) it is the
+        head without the look, bit for bit."""
+        if not self.fitted:
+            return e
+        rig, F = self.rig, self.rig.frames
+        j5, j7, js = (rig.joint_index(j) for j in ("vl5", "vc7", "skullbase"))
+        order = rig.euler_orders[js]
+        lo = rig.limits[rig.axis_index("skullbase_nod"), 0]
+        hi = rig.limits[rig.axis_index("skullbase_nod"), 1]
+        margin = math.radians(1.0)
+        h, f = EYE[1] * self.scale, EYE[2] * self.scale
+        out = np.array(e, dtype=float)
+        frame = stack_dot(W_neck, F[j7].T @ F[js])          # the skull's parent frame
+        for tg, w, inside in self.fitted:
+            # the head without this look: the walk's and the other gestures', carried by
+            # the chest as it was before the look turned it
+            W_thorax0 = stack_dot(rotation_yxz(self._torso[id(tg)], self._lean), self._thorax_F)
+            frame0 = stack_dot(stack_dot(W_thorax0, F[j5].T @ F[j7]), F[j7].T @ F[js])
+            e0 = euler_between(frame0, W_head, order)
+            # the aim in the neck's frame (the head's rest axes: the eyes at EYE)
+            d = np.asarray(tg.target, float)[None, :] - self._ps
+            dl = np.einsum("nji,nj->ni", frame, d)
+            rho = np.hypot(dl[:, 0], dl[:, 2])
+            r = np.hypot(rho, dl[:, 1])
+            turn = _unwrapped(np.arctan2(dl[:, 0], dl[:, 2]), inside)
+            nod = np.arcsin(np.clip(h / np.maximum(r, 1e-9), -1, 1)) - np.arctan2(dl[:, 1], rho)
+            reach = math.radians(LOOK_HEAD_YAW)
+            turn = soft_clip(turn, -reach, reach)
+            nod = soft_clip(nod, -math.radians(LOOK_UP), math.radians(LOOK_DOWN))
+            nod = soft_clip(nod, lo + margin - self._nods, hi - margin - self._nods)
+            aim = np.stack([nod + self._nods, turn, np.zeros(len(self.t))], axis=1)
+            blend = e0 + w[:, None] * (aim - e0)
+            out[inside] = blend[inside]
+            self.driven.append((tg, ("skullbase_tilt",), inside))
+        return out
 
     def arms(self, angles: np.ndarray, col: Dict[str, int], root, root_R, W_thorax) -> None:
         """Blend the waving and pointing arms into ``angles`` (in place)."""

@@ -603,6 +603,8 @@ def build_motion(plan: FootprintPlan, fps: float, rig: Rig | None = None, *,
         head_yaw, head_pitch = layer.head(head_yaw, head_pitch, root, root_R, W_thorax)
     W_head = stack_dot(rotation_yxz(head_yaw, head_pitch), F[j_skull])
     e = joint_euler_for_world(rig, j_skull, W_neck, W_head)
+    if layer is not None:
+        e = layer.fit_head(e, W_neck, W_head)   # a look.at a bow, nod or talk overlaps
     angles[:, col["skullbase_nod"]], angles[:, col["skullbase_turn"]], angles[:, col["skullbase_tilt"]] = e.T
 
     amp = np.radians(np.minimum(ARM_SWING * rv, ARM_SWING_MAX)) * style["arms"] * (
