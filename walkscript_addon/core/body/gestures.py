@@ -65,6 +65,8 @@ LOOK_TORSO_YAW = 30.0
 LOOK_UP, LOOK_DOWN = 40.0, 45.0
 LOOK_TWIST_MAX = 38.0        # deg: the chest's twist over the pelvis, the walk's and the look's
 SOFT_LIMIT = 3.0             # deg: how softly a reach is met (soft_clip)
+POLE = (60.0, 80.0)          # deg above or below the neck's forward plane: a look a bow, a
+#                              nod or a talk overlaps turns about the vertical there (fit_head)
 EYE = (0.0, 0.072, 0.080)    # m at 1.70 m (scales with the figure)
 MIN_TARGET_DISTANCE = 0.25   # m: a target closer to the eyes or the shoulder has no direction
 # Pointing: the arm straight along the shoulder-target line (the elbow just unlocked),
@@ -274,7 +276,7 @@ class Layer:
         lo = rig.limits[rig.axis_index("skullbase_nod"), 0]
         hi = rig.limits[rig.axis_index("skullbase_nod"), 1]
         margin = math.radians(1.0)
-        h, f = EYE[1] * self.scale, EYE[2] * self.scale
+        h = EYE[1] * self.scale
         out = np.array(e, dtype=float)
         frame = stack_dot(W_neck, F[j7].T @ F[js])          # the skull's parent frame
         for tg, w, inside in self.fitted:
@@ -283,13 +285,26 @@ class Layer:
             W_thorax0 = stack_dot(rotation_yxz(self._torso[id(tg)], self._lean), self._thorax_F)
             frame0 = stack_dot(stack_dot(W_thorax0, F[j5].T @ F[j7]), F[j7].T @ F[js])
             e0 = euler_between(frame0, W_head, order)
-            # the aim in the neck's frame (the head's rest axes: the eyes at EYE)
+            # the aim in the neck's frame (the head's rest axes: the eyes at EYE): the turn
+            # about the neck's axis, then the nod in the turned plane. Toward the neck's
+            # own up or down (a bowed neck and a target high in front), where that turn has
+            # no direction, the turn is the target's side of the chest about the vertical
+            # instead (a person bowing looks up, not round; there the nod is at its reach),
+            # unless the target is near the vertical too (the neck's turn is kept there)
             d = np.asarray(tg.target, float)[None, :] - self._ps
             dl = np.einsum("nji,nj->ni", frame, d)
             rho = np.hypot(dl[:, 0], dl[:, 2])
-            r = np.hypot(rho, dl[:, 1])
-            turn = _unwrapped(np.arctan2(dl[:, 0], dl[:, 2]), inside)
-            nod = np.arcsin(np.clip(h / np.maximum(r, 1e-9), -1, 1)) - np.arctan2(dl[:, 1], rho)
+            side = _wrap(np.arctan2(d[:, 0], d[:, 2]) - self._thorax_yaw)
+
+            def pole(up, across):                      # 0 off a pole, 1 near it
+                return _s5((np.arctan2(np.abs(up), across) - math.radians(POLE[0]))
+                           / math.radians(POLE[1] - POLE[0]))
+            by_side = pole(dl[:, 1], rho) * (1.0 - pole(d[:, 1], np.hypot(d[:, 0], d[:, 2])))
+            turn = np.arctan2(dl[:, 0], dl[:, 2])
+            turn = _unwrapped(side + (1.0 - by_side) * _wrap(turn - side), inside)
+            ahead = dl[:, 0] * np.sin(turn) + dl[:, 2] * np.cos(turn)
+            r = np.hypot(ahead, dl[:, 1])
+            nod = np.arcsin(np.clip(h / np.maximum(r, 1e-9), -1, 1)) - np.arctan2(dl[:, 1], ahead)
             reach = math.radians(LOOK_HEAD_YAW)
             turn = soft_clip(turn, -reach, reach)
             nod = soft_clip(nod, -math.radians(LOOK_UP), math.radians(LOOK_DOWN))
