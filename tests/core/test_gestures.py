@@ -497,6 +497,169 @@ def test_gesture_anchors_are_timeline_references_numbered_after_the_commands():
     assert anchor_value(obj, {}, {}, None, {}) is None
 
 
+# ------------------------------------------------------------------ a look.at over a bow, a nod, a talk
+
+from walkscript_addon.core.audio.envelope import Envelope  # noqa: E402
+from walkscript_addon.core.body import talk as body_talk  # noqa: E402
+from walkscript_addon.core.body.rotations import axis_rotation  # noqa: E402
+
+STAND6 = "wait 6\n"                        # standing at the origin, facing +Z (left: +X)
+TALK = 'talk during strip("line01")\n'
+TALK_KW = {"strips": {"line01": (1.0, 5.0)},   # a syllable every 0.45 s, loud and soft
+           "audio": {"line01": Envelope(100.0, 1.0, tuple(
+               0.002 + sum(a * math.exp(-0.5 * ((i / 100.0 - c) / 0.05) ** 2)
+                           for c, a in zip(np.arange(0.3, 4.0, 0.45), [0.5, 0.2, 0.6] * 3))
+               for i in range(400)))}}
+NOD_LO, NOD_HI = RIG.limits[RIG.axis_index("skullbase_nod")]          # rad
+
+
+def gen_over(text, talk=False):
+    """gen(text), with the talk's strip and envelope when ``talk``."""
+    if not talk:
+        return gen(text)
+    g = generate(text, fps=30.0, **TALK_KW)
+    return g, metrics.pose(g.motion, RIG)
+
+
+def others_pitch(g):
+    """Per frame: the pitch (rad, face down) the bows, nods and talks add to the head."""
+    t, b = g.motion.times, np.zeros(len(g.motion.times))
+    for x in g.timeline.gestures:
+        inside = (t >= x.start) & (t <= x.end)
+        if x.kind == "bow":
+            b += np.radians(body_gestures.BOW_DEPTH) * np.where(
+                inside, body_gestures.bow_shape(t, x.start, x.end), 0.0)
+        elif x.kind == "nod":
+            b += np.radians(body_gestures.NOD_DEPTH) * np.where(
+                inside, body_gestures.nod_shape(t, x.start, x.end), 0.0)
+        elif x.kind == "talk":
+            b += body_talk.nod_pitch(t, x.nods, x.start, x.end)
+    return b
+
+
+def look_share(g, po, look):
+    """Per frame, measured by forward kinematics: the look's own gaze error (deg: the
+    head's forward with the other gestures' pitch taken back off it, from the eyes), the
+    turn and the nod (deg) the head would need in the neck's frame to face the target,
+    the other gestures' pitch b (deg) and whether that turn has a direction (the target
+    is off the neck's own up and down: body_gestures.POLE)."""
+    j7, js = RIG.joint_index("vc7"), RIG.joint_index("skullbase")
+    b = others_pitch(g)
+    R = po.rotations[:, js] @ RIG.frames[js].T @ axis_rotation("x", -b)
+    eye = po.positions[:, js] + R @ np.array(body_gestures.EYE)
+    d = np.asarray(look.target) - eye
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    err = np.degrees(np.arccos(np.clip(np.sum(d * R[:, :, 2], axis=1), -1, 1)))
+    neck = po.rotations[:, j7] @ RIG.frames[j7].T @ RIG.frames[js]
+    dl = np.einsum("nji,nj->ni", neck, np.asarray(look.target) - po.positions[:, js])
+    rho = np.hypot(dl[:, 0], dl[:, 2])
+    turn = np.arctan2(dl[:, 0], dl[:, 2])
+    span = np.flatnonzero((g.motion.times >= look.start) & (g.motion.times <= look.end))
+    turn[span] = np.unwrap(turn[span])       # followed continuously over the look's span
+    turn = np.degrees(turn)
+    nod = np.degrees(np.arcsin(body_gestures.EYE[1] / np.hypot(rho, dl[:, 1]))
+                     - np.arctan2(dl[:, 1], rho))
+    off_pole = np.degrees(np.arctan2(np.abs(dl[:, 1]), rho)) < body_gestures.POLE[0]
+    return err, turn, nod, np.degrees(b), off_pole
+
+
+def assert_look_fitted(g, po):
+    """The motion is inside the limits and the speed bound; at the look's full weight the
+    head turns and nods toward the target as far as the look's reach and what the other
+    gestures leave of the nod's range allow (within the soft saturation's few degrees),
+    does not tilt, and where that range allows the look's own gaze is on the target."""
+    m = g.motion
+    assert metrics.within_limits(m, RIG).all()
+    assert metrics.max_axis_speed(m).max() <= MAX_AXIS_SPEED
+    look = next(x for x in g.timeline.gestures if x.kind == "look")
+    k = full(m, look, body_gestures.BLEND["look"])
+    err, turn, nod, b, off_pole = look_share(g, po, look)
+    up, down = body_gestures.LOOK_UP, body_gestures.LOOK_DOWN
+    reach = body_gestures.LOOK_HEAD_YAW
+    lo, hi = np.degrees(NOD_LO) + 1.0 - b, np.degrees(NOD_HI) - 1.0 - b   # what is left
+    want_nod = np.minimum(np.maximum(np.clip(nod, -up, down), lo), hi) + b
+    # a target behind may be turned toward over either shoulder (followed continuously)
+    want_turn = [np.clip(turn + k, -reach, reach) for k in (-360.0, 0.0, 360.0)]
+    axes = {a: np.degrees(m.angles[:, RIG.axis_index(f"skullbase_{a}")])
+            for a in ("nod", "turn", "tilt")}
+    assert np.abs(axes["nod"] - want_nod)[k].max() < 4.0
+    turned = k & off_pole
+    miss = np.min([np.abs(axes["turn"] - x) for x in want_turn], axis=0)
+    assert np.all(miss[turned] < 4.0), miss[turned].max()
+    assert np.abs(axes["tilt"])[k].max() < 1e-6
+    inside = turned & (np.abs(turn) < reach - 1) & (nod > np.maximum(-up, lo) + 1) \
+        & (nod < np.minimum(down, hi) - 1)
+    if inside.any():
+        assert err[inside].max() < 5.0, err[inside].max()
+    return inside
+
+
+@pytest.mark.parametrize("lines", [
+    # the head's forward at the feet while the trunk bows: the turn under a bent trunk
+    # tilted the head past its 40 deg (blamed on the walk's step)
+    "bow at 3.0 during 2.0\nlook.at(0.0, 0.0, 1.0) at 3.0 during 1.0\n",
+    # the look's 45 deg down and the bow's 30 deg on top passed the nod's 60 (blamed on
+    # the bow)
+    "bow at 2.0 during 2.0\nlook.at(0.0, 0.0, 0.0) at 3.0 during 1.0\n",
+])
+def test_a_look_at_over_a_bow_is_fitted_into_the_heads_range(lines):
+    g, po = gen(WALK + lines)
+    assert_look_fitted(g, po)
+    look = g.timeline.gestures[1]
+    _, _, nod, b, _ = look_share(g, po, look)
+    k = full(g.motion, look, body_gestures.BLEND["look"])
+    deep = k & (np.minimum(nod, body_gestures.LOOK_DOWN) + b > np.degrees(NOD_HI))
+    assert deep.any()          # the head looks down as far as the bow leaves it
+    assert np.degrees(g.motion.angles[deep, RIG.axis_index("skullbase_nod")]).min() > \
+        np.degrees(NOD_HI) - 4.0
+
+
+@pytest.mark.parametrize("lines", [
+    "bow at 1 during 3\nlook.at(3,1.6,2) at 1.5 during 3.5\n",       # left, out of the bow
+    "look.at(-3,1.2,1) at 0.5 during 3\nnod at 2\n",                   # right, nods at it
+    TALK + "look.at(1,1.6,3) at 0.5 during 5\n",                        # talks to it
+])
+def test_a_look_at_over_a_bow_a_nod_or_a_talk_keeps_its_gaze_on_the_target(lines):
+    g, po = gen_over(STAND6 + lines, talk="talk" in lines)
+    assert assert_look_fitted(g, po).sum() > 30
+
+
+_AROUND = [(0, 1.6, 3), (3, 1.6, 0), (-3, 1.6, 0), (0, 1.6, -3), (2, 1.6, -2),   # level
+           (0, 0, 0.4), (0.5, 0, 0.1), (0, 0, -1), (2, 0.3, 0.5),               # low, feet
+           (0, 3.5, 0), (0, 3, 1), (0.5, 3, -1)]                                # up, above
+_OVER = ["bow at 1 during 3\n", "nod at 2 during 1.2\n", TALK,
+         "bow at 1.5 during 2\nnod at 2 during 1\n"]
+
+
+@pytest.mark.parametrize("other", _OVER, ids=["bow", "nod", "talk", "bow+nod"])
+@pytest.mark.parametrize("target", _AROUND, ids=str)
+def test_a_look_at_anywhere_over_a_head_gesture_is_made_or_refused_as_documented(
+        target, other):
+    text = STAND6 + other + f"look.at({target[0]},{target[1]},{target[2]}) at 1 during 3\n"
+    try:
+        g, po = gen_over(text, talk="talk" in other)
+    except ScriptError as err:
+        assert "has no direction" in err.message or "too quickly" in err.message, err
+        assert err.line == text.count("\n"), err             # at the look's line
+        return
+    assert_look_fitted(g, po)
+
+
+@pytest.mark.parametrize("t0", [0.5, 2.0, 3.5, 5.0])
+@pytest.mark.parametrize("target", [(0, 0, 0), (0, 0, 1), (-4, 0, 0.5), (2, 3, 0),
+                                    (-2, 1.6, 3), (6, 1.2, -2)], ids=str)
+def test_a_look_at_over_a_bow_while_walking_is_made(target, t0):
+    text = WALK + f"bow at {t0} during 2\nlook.at({target[0]},{target[1]},{target[2]}) " \
+        f"at {t0 + 0.5} during 1.5\n"
+    try:
+        g, po = gen(text)
+    except ScriptError as err:
+        assert "has no direction" in err.message or "too quickly" in err.message, err
+        assert err.line == 3, err
+        return
+    assert_look_fitted(g, po)
+
+
 # ------------------------------------------------------------------ any gestures over a walk
 
 from hypothesis import HealthCheck, assume, given, settings, strategies as st  # noqa: E402
