@@ -65,8 +65,8 @@ LOOK_TORSO_YAW = 30.0
 LOOK_UP, LOOK_DOWN = 40.0, 45.0
 LOOK_TWIST_MAX = 38.0        # deg: the chest's twist over the pelvis, the walk's and the look's
 SOFT_LIMIT = 3.0             # deg: how softly a reach is met (soft_clip)
-POLE = (60.0, 80.0)          # deg above or below the neck's forward plane: a look a bow, a
-#                              nod or a talk overlaps turns about the vertical there (fit_head)
+POLE = (70.0, 85.0)          # deg of a target's elevation from the head over which a look a
+#                              bow, a nod or a talk overlaps stops turning for it (head)
 EYE = (0.0, 0.072, 0.080)    # m at 1.70 m (scales with the figure)
 MIN_TARGET_DISTANCE = 0.25   # m: a target closer to the eyes or the shoulder has no direction
 # Pointing: the arm straight along the shoulder-target line (the elbow just unlocked),
@@ -228,20 +228,30 @@ class Layer:
         head_yaw = np.array(head_yaw, dtype=float) * np.ones(len(self.t))
         head_pitch = np.array(head_pitch, dtype=float) * np.ones(len(self.t))
         fitted = [id(it[0]) for it in self.fitted]
-        looks = [it for it in self.of("look") if id(it[0]) not in fitted]
-        if looks or self.fitted:
-            _, _, self._ps = self._chain(root, root_R, W_thorax)
+        self._aims = {}
+        looks = self.of("look")
         if looks:
-            ps = self._ps
+            _, _, ps = self._chain(root, root_R, W_thorax)
             for tg, w, inside in looks:
                 yaw, pitch = self._aim(tg, ps, inside)
                 # the head turns up to LOOK_HEAD_YAW from the chest and pitches within
                 # LOOK_UP / LOOK_DOWN of it: beyond, it stays at that reach (smoothly)
                 turn = _unwrapped(_wrap(yaw - self._thorax_yaw), inside)
+                if id(tg) in fitted:
+                    # a target (nearly) straight under or over the head has no side: the
+                    # head does not turn for it (a bow takes the head over a spot on the
+                    # ground it looks at; the pitch is at its reach there anyway)
+                    d = np.asarray(tg.target, float)[None, :] - ps
+                    up = np.arctan2(np.abs(d[:, 1]), np.hypot(d[:, 0], d[:, 2]))
+                    turn = turn * (1.0 - _s5((up - math.radians(POLE[0]))
+                                             / math.radians(POLE[1] - POLE[0])))
                 reach = math.radians(LOOK_HEAD_YAW)
                 aim_yaw = self._thorax_yaw + soft_clip(turn, -reach, reach)
                 lo, hi = self._lean - math.radians(LOOK_UP), self._lean + math.radians(LOOK_DOWN)
                 aim_pitch = soft_clip(pitch, lo, hi)
+                if id(tg) in fitted:                 # made on the head's axes (fit_head)
+                    self._aims[id(tg)] = (aim_yaw, aim_pitch)
+                    continue
                 head_yaw = head_yaw + w * _wrap(aim_yaw - head_yaw)
                 head_pitch = head_pitch + w * (aim_pitch - head_pitch)
         before = head_pitch
@@ -261,22 +271,21 @@ class Layer:
     def fit_head(self, e: np.ndarray, W_neck: np.ndarray, W_head: np.ndarray) -> np.ndarray:
         """The skull's Euler angles ``e`` (n, 3 about x: nod, y: turn, z: tilt, as
         build_motion reads them from W_neck and W_head) with the looks a bow, a nod or a
-        talk overlaps (``fitted``) made on the head's own axes: the look's aim, found in the
-        neck's frame (turn, then nod, no tilt), saturated softly at the look's reach and at
-        what is left of the nod's range after the other gestures' pitch, is blended with
-        the head those gestures and the walk make (the head carried by the chest before the
-        look's torso share), and their pitch added on top. Both ends of the blend are inside
-        every head axis's limits, so the blend is too; at the look's ends (w = 0) it is the
-        head without the look, bit for bit."""
+        talk overlaps (``fitted``) made on the head's own axes: the look's aim (head(): the
+        eyes on the target within the look's reach), read on the nod, turn and tilt axes
+        and saturated softly at what is left of each axis's range after the other gestures'
+        pitch, is blended with the head those gestures and the walk make (the head carried
+        by the chest before the look's torso share), and their pitch added on top. Both
+        ends of the blend are inside every head axis's limits, so the blend is too; at the
+        look's ends (w = 0) it is the head without the look, bit for bit."""
         if not self.fitted:
             return e
         rig, F = self.rig, self.rig.frames
         j5, j7, js = (rig.joint_index(j) for j in ("vl5", "vc7", "skullbase"))
         order = rig.euler_orders[js]
-        lo = rig.limits[rig.axis_index("skullbase_nod"), 0]
-        hi = rig.limits[rig.axis_index("skullbase_nod"), 1]
+        axes = [rig.axis_index(f"skullbase_{a}") for a in ("nod", "turn", "tilt")]  # x y z
+        lo, hi = rig.limits[axes, 0], rig.limits[axes, 1]
         margin = math.radians(1.0)
-        h = EYE[1] * self.scale
         out = np.array(e, dtype=float)
         frame = stack_dot(W_neck, F[j7].T @ F[js])          # the skull's parent frame
         for tg, w, inside in self.fitted:
@@ -285,31 +294,16 @@ class Layer:
             W_thorax0 = stack_dot(rotation_yxz(self._torso[id(tg)], self._lean), self._thorax_F)
             frame0 = stack_dot(stack_dot(W_thorax0, F[j5].T @ F[j7]), F[j7].T @ F[js])
             e0 = euler_between(frame0, W_head, order)
-            # the aim in the neck's frame (the head's rest axes: the eyes at EYE): the turn
-            # about the neck's axis, then the nod in the turned plane. Toward the neck's
-            # own up or down (a bowed neck and a target high in front), where that turn has
-            # no direction, the turn is the target's side of the chest about the vertical
-            # instead (a person bowing looks up, not round; there the nod is at its reach),
-            # unless the target is near the vertical too (the neck's turn is kept there)
-            d = np.asarray(tg.target, float)[None, :] - self._ps
-            dl = np.einsum("nji,nj->ni", frame, d)
-            rho = np.hypot(dl[:, 0], dl[:, 2])
-            side = _wrap(np.arctan2(d[:, 0], d[:, 2]) - self._thorax_yaw)
-
-            def pole(up, across):                      # 0 off a pole, 1 near it
-                return _s5((np.arctan2(np.abs(up), across) - math.radians(POLE[0]))
-                           / math.radians(POLE[1] - POLE[0]))
-            by_side = pole(dl[:, 1], rho) * (1.0 - pole(d[:, 1], np.hypot(d[:, 0], d[:, 2])))
-            turn = np.arctan2(dl[:, 0], dl[:, 2])
-            turn = _unwrapped(side + (1.0 - by_side) * _wrap(turn - side), inside)
-            ahead = dl[:, 0] * np.sin(turn) + dl[:, 2] * np.cos(turn)
-            r = np.hypot(ahead, dl[:, 1])
-            nod = np.arcsin(np.clip(h / np.maximum(r, 1e-9), -1, 1)) - np.arctan2(dl[:, 1], ahead)
-            reach = math.radians(LOOK_HEAD_YAW)
-            turn = soft_clip(turn, -reach, reach)
-            nod = soft_clip(nod, -math.radians(LOOK_UP), math.radians(LOOK_DOWN))
-            nod = soft_clip(nod, lo + margin - self._nods, hi - margin - self._nods)
-            aim = np.stack([nod + self._nods, turn, np.zeros(len(self.t))], axis=1)
+            # the look's aim (head(): the gaze on the target within the look's reach, the
+            # head level) on the head's axes; its tilt, a roll about the line of sight, kept
+            # within the tilt's limits (the gaze is the same), its nod within what the other
+            # gestures' pitch leaves of the nod's range (the gaze goes as far as it can)
+            aim_yaw, aim_pitch = self._aims[id(tg)]
+            a = euler_between(frame, stack_dot(rotation_yxz(aim_yaw, aim_pitch), F[js]), order)
+            nod = soft_clip(a[:, 0], lo[0] + margin - self._nods, hi[0] - margin - self._nods)
+            turn = soft_clip(a[:, 1], lo[1] + margin, hi[1] - margin)
+            tilt = soft_clip(a[:, 2], lo[2] + margin, hi[2] - margin)
+            aim = np.stack([nod + self._nods, turn, tilt], axis=1)
             blend = e0 + w[:, None] * (aim - e0)
             out[inside] = blend[inside]
             self.driven.append((tg, ("skullbase_tilt",), inside))
@@ -375,7 +369,11 @@ class Layer:
         shoulder, or under them) is refused rather than followed in a jerk."""
         lo, hi = self.rig.limits[:, 0], self.rig.limits[:, 1]
         dt = np.diff(self.t)
-        for tg, axes, inside in self.driven:
+        fitted = [id(it[0]) for it in self.fitted]
+        # a look fitted over a bow, a nod or a talk is checked first: what it adds to the
+        # head is its own, and a refusal names the gesture it was fitted over too
+        driven = sorted(self.driven, key=lambda d: id(d[0]) not in fitted)
+        for tg, axes, inside in driven:
             for a in axes:
                 c = col[a]
                 if max_speed is not None and len(dt):
@@ -388,7 +386,7 @@ class Layer:
                                 f" at {speed[i]:.1f} rad/s at t = {self.t[i]:.3f} s, faster "
                                 f"than any joint moves ({max_speed:g} rad/s): its target "
                                 f"sweeps across the body too quickly (it passes too close "
-                                f"by the figure)")
+                                f"by the figure){self._over(tg, i)}")
                 bad = inside & ((angles[:, c] < lo[c] - 1e-9) | (angles[:, c] > hi[c] + 1e-9))
                 if bad.any():
                     i = int(np.flatnonzero(bad)[0])
@@ -396,7 +394,19 @@ class Layer:
                         tg, f"this {tg.kind} would turn axis {a} ({self.rig.axis_names[c]}) "
                             f"to {math.degrees(angles[i, c]):.1f} deg at t = {self.t[i]:.3f} "
                             f"s, outside its limits [{math.degrees(lo[c]):.0f}, "
-                            f"{math.degrees(hi[c]):.0f}] deg")
+                            f"{math.degrees(hi[c]):.0f}] deg{self._over(tg, i)}")
+
+    def _over(self, tg, i: int) -> str:
+        """For a look fitted over other head gestures acting at sample i: the clause that
+        names them and their lines (else '')."""
+        if tg.kind != "look" or not any(it[0] is tg for it in self.fitted):
+            return ""
+        from ..lang.timeline import fmt_time
+        others = [f"the {o.kind} on line {o.line} ({fmt_time(o.start)} s to "
+                  f"{fmt_time(o.end)} s)" for o, _, inside in self.of("bow", "nod", "talk")
+                  if inside[i] or inside[min(i + 1, len(inside) - 1)]]
+        verb = "moves" if len(others) == 1 else "move"
+        return f", while {' and '.join(others)} {verb} the head" if others else ""
 
 
 def layer(timeline, rig: Rig, t: np.ndarray) -> Optional[Layer]:
