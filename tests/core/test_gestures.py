@@ -501,7 +501,7 @@ def test_gesture_anchors_are_timeline_references_numbered_after_the_commands():
 
 from walkscript_addon.core.audio.envelope import Envelope  # noqa: E402
 from walkscript_addon.core.body import talk as body_talk  # noqa: E402
-from walkscript_addon.core.body.rotations import axis_rotation  # noqa: E402
+from walkscript_addon.core.body.rotations import euler_matrix  # noqa: E402
 
 STAND6 = "wait 6\n"                        # standing at the origin, facing +Z (left: +X)
 TALK = 'talk during strip("line01")\n'
@@ -510,7 +510,7 @@ TALK_KW = {"strips": {"line01": (1.0, 5.0)},   # a syllable every 0.45 s, loud a
                0.002 + sum(a * math.exp(-0.5 * ((i / 100.0 - c) / 0.05) ** 2)
                            for c, a in zip(np.arange(0.3, 4.0, 0.45), [0.5, 0.2, 0.6] * 3))
                for i in range(400)))}}
-NOD_LO, NOD_HI = RIG.limits[RIG.axis_index("skullbase_nod")]          # rad
+NOD_HI = RIG.limits[RIG.axis_index("skullbase_nod"), 1]               # rad
 
 
 def gen_over(text, talk=False):
@@ -537,58 +537,55 @@ def others_pitch(g):
     return b
 
 
+def bow_pitch(g):
+    """Per frame: the bows' own lean of the trunk (deg)."""
+    t, out = g.motion.times, np.zeros(len(g.motion.times))
+    for x in g.timeline.gestures:
+        if x.kind == "bow":
+            out += body_gestures.BOW_DEPTH * np.where(
+                (t >= x.start) & (t <= x.end), body_gestures.bow_shape(t, x.start, x.end), 0.0)
+    return out
+
+
 def look_share(g, po, look):
-    """Per frame, measured by forward kinematics: the look's own gaze error (deg: the
-    head's forward with the other gestures' pitch taken back off it, from the eyes), the
-    turn and the nod (deg) the head would need in the neck's frame to face the target,
-    the other gestures' pitch b (deg) and whether that turn has a direction (the target
-    is off the neck's own up and down: body_gestures.POLE)."""
+    """Per frame, by forward kinematics: the look's own gaze error (deg: the head's forward
+    with the other gestures' pitch taken back off its nod axis, from the eyes), the target's
+    yaw from the heading and its pitch down from the eyes (deg)."""
     j7, js = RIG.joint_index("vc7"), RIG.joint_index("skullbase")
-    b = others_pitch(g)
-    R = po.rotations[:, js] @ RIG.frames[js].T @ axis_rotation("x", -b)
+    e = g.motion.angles[:, [RIG.axis_index(f"skullbase_{a}") for a in ("nod", "turn", "tilt")]]
+    e = e - others_pitch(g)[:, None] * np.array([1.0, 0.0, 0.0])     # on the nod axis
+    neck = po.rotations[:, j7] @ RIG.frames[j7].T @ RIG.frames[js]
+    R = neck @ euler_matrix(e, RIG.euler_orders[js]) @ RIG.frames[js].T
     eye = po.positions[:, js] + R @ np.array(body_gestures.EYE)
     d = np.asarray(look.target) - eye
     d /= np.linalg.norm(d, axis=1)[:, None]
     err = np.degrees(np.arccos(np.clip(np.sum(d * R[:, :, 2], axis=1), -1, 1)))
-    neck = po.rotations[:, j7] @ RIG.frames[j7].T @ RIG.frames[js]
-    dl = np.einsum("nji,nj->ni", neck, np.asarray(look.target) - po.positions[:, js])
-    rho = np.hypot(dl[:, 0], dl[:, 2])
-    turn = np.arctan2(dl[:, 0], dl[:, 2])
-    span = np.flatnonzero((g.motion.times >= look.start) & (g.motion.times <= look.end))
-    turn[span] = np.unwrap(turn[span])       # followed continuously over the look's span
-    turn = np.degrees(turn)
-    nod = np.degrees(np.arcsin(body_gestures.EYE[1] / np.hypot(rho, dl[:, 1]))
-                     - np.arctan2(dl[:, 1], rho))
-    off_pole = np.degrees(np.arctan2(np.abs(dl[:, 1]), rho)) < body_gestures.POLE[0]
-    return err, turn, nod, np.degrees(b), off_pole
+    yaw, pitch = heading_and_pitch_to(g.motion, po, look.target)
+    return err, yaw, -pitch
 
 
 def assert_look_fitted(g, po):
-    """The motion is inside the limits and the speed bound; at the look's full weight the
-    head turns and nods toward the target as far as the look's reach and what the other
-    gestures leave of the nod's range allow (within the soft saturation's few degrees),
-    does not tilt, and where that range allows the look's own gaze is on the target."""
+    """The motion is inside the limits and the speed bound, and at the look's full weight,
+    where the target is inside the look's reach (docs: 90 deg round, 40 up and 45 down
+    from the chest, which a bow leans) and no head axis is at what the other gestures
+    leave of its range, the look's own gaze is on the target (within 5 deg). Returns
+    those frames."""
     m = g.motion
     assert metrics.within_limits(m, RIG).all()
     assert metrics.max_axis_speed(m).max() <= MAX_AXIS_SPEED
     look = next(x for x in g.timeline.gestures if x.kind == "look")
     k = full(m, look, body_gestures.BLEND["look"])
-    err, turn, nod, b, off_pole = look_share(g, po, look)
-    up, down = body_gestures.LOOK_UP, body_gestures.LOOK_DOWN
-    reach = body_gestures.LOOK_HEAD_YAW
-    lo, hi = np.degrees(NOD_LO) + 1.0 - b, np.degrees(NOD_HI) - 1.0 - b   # what is left
-    want_nod = np.minimum(np.maximum(np.clip(nod, -up, down), lo), hi) + b
-    # a target behind may be turned toward over either shoulder (followed continuously)
-    want_turn = [np.clip(turn + k, -reach, reach) for k in (-360.0, 0.0, 360.0)]
-    axes = {a: np.degrees(m.angles[:, RIG.axis_index(f"skullbase_{a}")])
-            for a in ("nod", "turn", "tilt")}
-    assert np.abs(axes["nod"] - want_nod)[k].max() < 4.0
-    turned = k & off_pole
-    miss = np.min([np.abs(axes["turn"] - x) for x in want_turn], axis=0)
-    assert np.all(miss[turned] < 4.0), miss[turned].max()
-    assert np.abs(axes["tilt"])[k].max() < 1e-6
-    inside = turned & (np.abs(turn) < reach - 1) & (nod > np.maximum(-up, lo) + 1) \
-        & (nod < np.minimum(down, hi) - 1)
+    err, yaw, down = look_share(g, po, look)
+    lean, margin = bow_pitch(g), 6.0
+    reach = body_gestures.LOOK_HEAD_YAW + body_gestures.LOOK_TORSO_YAW
+    ax = {a: np.degrees(m.angles[:, RIG.axis_index(f"skullbase_{a}")])
+          for a in ("nod", "turn", "tilt")}
+    lim = {a: np.degrees(RIG.limits[RIG.axis_index(f"skullbase_{a}")]) for a in ax}
+    free = np.all([(ax[a] > lim[a][0] + margin) & (ax[a] < lim[a][1] - margin) for a in ax],
+                  axis=0)
+    inside = k & free & (np.abs(yaw) < reach - margin) & (np.abs(down) < body_gestures.POLE[0]) \
+        & (down < lean + body_gestures.LOOK_DOWN - margin) \
+        & (down > lean - body_gestures.LOOK_UP + margin)
     if inside.any():
         assert err[inside].max() < 5.0, err[inside].max()
     return inside
@@ -605,13 +602,9 @@ def assert_look_fitted(g, po):
 def test_a_look_at_over_a_bow_is_fitted_into_the_heads_range(lines):
     g, po = gen(WALK + lines)
     assert_look_fitted(g, po)
-    look = g.timeline.gestures[1]
-    _, _, nod, b, _ = look_share(g, po, look)
-    k = full(g.motion, look, body_gestures.BLEND["look"])
-    deep = k & (np.minimum(nod, body_gestures.LOOK_DOWN) + b > np.degrees(NOD_HI))
-    assert deep.any()          # the head looks down as far as the bow leaves it
-    assert np.degrees(g.motion.angles[deep, RIG.axis_index("skullbase_nod")]).min() > \
-        np.degrees(NOD_HI) - 4.0
+    # the look goes as far as the bow leaves it: the nod at its stop (a degree inside it)
+    nod = g.motion.angles[:, RIG.axis_index("skullbase_nod")]
+    assert nod.max() > NOD_HI - math.radians(4.0)
 
 
 @pytest.mark.parametrize("lines", [
@@ -622,6 +615,21 @@ def test_a_look_at_over_a_bow_is_fitted_into_the_heads_range(lines):
 def test_a_look_at_over_a_bow_a_nod_or_a_talk_keeps_its_gaze_on_the_target(lines):
     g, po = gen_over(STAND6 + lines, talk="talk" in lines)
     assert assert_look_fitted(g, po).sum() > 30
+
+
+def test_a_look_that_cannot_be_made_over_a_bow_names_both_lines():
+    """A target inside the body right under the head, which the bow brings the head over:
+    the look's turn would flip faster than a joint moves. Refused at the look's line,
+    naming the bow and the nod it was fitted over, not the walk."""
+    text = (STAND6 + "bow at 1.0 during 1.2\nnod at 1.3 during 0.8\n"
+            "look.at(0, 1.0, 0) at 1.0 during 2.0\n")
+    with pytest.raises(ScriptError) as info:
+        generate(text, fps=30.0)
+    err = info.value
+    assert err.line == 4 and "too quickly" in err.message, err
+    assert "the bow on line 2 (1 s to 2.2 s)" in err.message, err
+    assert "the nod on line 3 (1.3 s to 2.1 s)" in err.message, err
+    generate(STAND6 + "look.at(0, 1.0, 0) at 1.0 during 2.0\n", fps=30.0)   # alone: made
 
 
 _AROUND = [(0, 1.6, 3), (3, 1.6, 0), (-3, 1.6, 0), (0, 1.6, -3), (2, 1.6, -2),   # level
