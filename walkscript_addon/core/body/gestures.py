@@ -20,7 +20,9 @@ BLEND s and falling back over its last BLEND s as a quintic smoothstep (zero slo
 curvature at both ends), so a joint's angle and speed pass continuously from the walk's
 to the gesture's and back. An arm gesture sets its arm's axes to (1 - w) walk + w pose;
 the look.at sets the head's world yaw and pitch to (1 - w) walk + w aim; bow and nod add
-w-shaped angles. Nothing is clamped silently: a look.at or point.at target beyond the
+w-shaped angles. A look a bow, a nod or a talk overlaps is made on the head's axes instead
+(fit_head): its aim saturated at what those gestures and the walk leave of each axis's
+range, so both are made within the limits. Nothing is clamped silently: a look.at or point.at target beyond the
 body's reach is followed as far as the reach stated here allows (LOOK_*, POINT_*), and
 any axis a gesture would push past the rig's limits is a ScriptError at the gesture's
 line (``check``). Every reach is met softly (soft_clip), so a joint reaching its stop
