@@ -399,16 +399,22 @@ class Layer:
                             f"{math.degrees(hi[c]):.0f}] deg{self._over(tg, i)}")
 
     def _over(self, tg, i: int) -> str:
-        """For a look fitted over other head gestures acting at sample i: the clause that
-        names them and their lines (else '')."""
+        """For a look fitted over other head gestures: the clause that names them and their
+        lines ('while ... moves the head' for those acting at sample i), else ''."""
         if tg.kind != "look" or not any(it[0] is tg for it in self.fitted):
             return ""
         from ..lang.timeline import fmt_time
-        others = [f"the {o.kind} on line {o.line} ({fmt_time(o.start)} s to "
-                  f"{fmt_time(o.end)} s)" for o, _, inside in self.of("bow", "nod", "talk")
+        over = [(o, inside) for o, _, inside in self.of("bow", "nod", "talk")
+                if o.start < tg.end and tg.start < o.end]
+
+        def name(o):
+            return f"the {o.kind} on line {o.line} ({fmt_time(o.start)} s to {fmt_time(o.end)} s)"
+        acting = [name(o) for o, inside in over
                   if inside[i] or inside[min(i + 1, len(inside) - 1)]]
-        verb = "moves" if len(others) == 1 else "move"
-        return f", while {' and '.join(others)} {verb} the head" if others else ""
+        if acting:
+            verb = "moves" if len(acting) == 1 else "move"
+            return f", while {' and '.join(acting)} {verb} the head"
+        return f" (it is fitted over {' and '.join(name(o) for o, _ in over)})"
 
 
 def layer(timeline, rig: Rig, t: np.ndarray) -> Optional[Layer]:
