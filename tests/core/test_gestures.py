@@ -497,6 +497,177 @@ def test_gesture_anchors_are_timeline_references_numbered_after_the_commands():
     assert anchor_value(obj, {}, {}, None, {}) is None
 
 
+# ------------------------------------------------------------------ a look.at over a bow, a nod, a talk
+
+from walkscript_addon.core.audio.envelope import Envelope  # noqa: E402
+from walkscript_addon.core.body import talk as body_talk  # noqa: E402
+from walkscript_addon.core.body.rotations import euler_matrix  # noqa: E402
+
+STAND6 = "wait 6\n"                        # standing at the origin, facing +Z (left: +X)
+TALK = 'talk during strip("line01")\n'
+TALK_KW = {"strips": {"line01": (1.0, 5.0)},   # a syllable every 0.45 s, loud and soft
+           "audio": {"line01": Envelope(100.0, 1.0, tuple(
+               0.002 + sum(a * math.exp(-0.5 * ((i / 100.0 - c) / 0.05) ** 2)
+                           for c, a in zip(np.arange(0.3, 4.0, 0.45), [0.5, 0.2, 0.6] * 3))
+               for i in range(400)))}}
+NOD_HI = RIG.limits[RIG.axis_index("skullbase_nod"), 1]               # rad
+
+
+def gen_over(text, talk=False):
+    """gen(text), with the talk's strip and envelope when ``talk``."""
+    if not talk:
+        return gen(text)
+    g = generate(text, fps=30.0, **TALK_KW)
+    return g, metrics.pose(g.motion, RIG)
+
+
+def others_pitch(g):
+    """Per frame: the pitch (rad, face down) the bows, nods and talks add to the head."""
+    t, b = g.motion.times, np.zeros(len(g.motion.times))
+    for x in g.timeline.gestures:
+        inside = (t >= x.start) & (t <= x.end)
+        if x.kind == "bow":
+            b += np.radians(body_gestures.BOW_DEPTH) * np.where(
+                inside, body_gestures.bow_shape(t, x.start, x.end), 0.0)
+        elif x.kind == "nod":
+            b += np.radians(body_gestures.NOD_DEPTH) * np.where(
+                inside, body_gestures.nod_shape(t, x.start, x.end), 0.0)
+        elif x.kind == "talk":
+            b += body_talk.nod_pitch(t, x.nods, x.start, x.end)
+    return b
+
+
+def bow_pitch(g):
+    """Per frame: the bows' own lean of the trunk (deg)."""
+    t, out = g.motion.times, np.zeros(len(g.motion.times))
+    for x in g.timeline.gestures:
+        if x.kind == "bow":
+            out += body_gestures.BOW_DEPTH * np.where(
+                (t >= x.start) & (t <= x.end), body_gestures.bow_shape(t, x.start, x.end), 0.0)
+    return out
+
+
+def look_share(g, po, look):
+    """Per frame, by forward kinematics: the look's own gaze error (deg: the head's forward
+    with the other gestures' pitch taken back off its nod axis, from the eyes), the target's
+    yaw from the heading and its pitch down from the eyes (deg)."""
+    j7, js = RIG.joint_index("vc7"), RIG.joint_index("skullbase")
+    e = g.motion.angles[:, [RIG.axis_index(f"skullbase_{a}") for a in ("nod", "turn", "tilt")]]
+    e = e - others_pitch(g)[:, None] * np.array([1.0, 0.0, 0.0])     # on the nod axis
+    neck = po.rotations[:, j7] @ RIG.frames[j7].T @ RIG.frames[js]
+    R = neck @ euler_matrix(e, RIG.euler_orders[js]) @ RIG.frames[js].T
+    eye = po.positions[:, js] + R @ np.array(body_gestures.EYE)
+    d = np.asarray(look.target) - eye
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    err = np.degrees(np.arccos(np.clip(np.sum(d * R[:, :, 2], axis=1), -1, 1)))
+    yaw, pitch = heading_and_pitch_to(g.motion, po, look.target)
+    return err, yaw, -pitch
+
+
+def assert_look_fitted(g, po):
+    """The motion is inside the limits and the speed bound, and at the look's full weight,
+    where the target is inside the look's reach (docs: 90 deg round, 40 up and 45 down
+    from the chest, which a bow leans) and no head axis is at what the other gestures
+    leave of its range, the look's own gaze is on the target (within 5 deg). Returns
+    those frames."""
+    m = g.motion
+    assert metrics.within_limits(m, RIG).all()
+    assert metrics.max_axis_speed(m).max() <= MAX_AXIS_SPEED
+    look = next(x for x in g.timeline.gestures if x.kind == "look")
+    k = full(m, look, body_gestures.BLEND["look"])
+    err, yaw, down = look_share(g, po, look)
+    lean, margin = bow_pitch(g), 6.0
+    reach = body_gestures.LOOK_HEAD_YAW + body_gestures.LOOK_TORSO_YAW
+    ax = {a: np.degrees(m.angles[:, RIG.axis_index(f"skullbase_{a}")])
+          for a in ("nod", "turn", "tilt")}
+    lim = {a: np.degrees(RIG.limits[RIG.axis_index(f"skullbase_{a}")]) for a in ax}
+    free = np.all([(ax[a] > lim[a][0] + margin) & (ax[a] < lim[a][1] - margin) for a in ax],
+                  axis=0)
+    inside = k & free & (np.abs(yaw) < reach - margin) & (np.abs(down) < body_gestures.POLE[0]) \
+        & (down < lean + body_gestures.LOOK_DOWN - margin) \
+        & (down > lean - body_gestures.LOOK_UP + margin)
+    if inside.any():
+        assert err[inside].max() < 5.0, err[inside].max()
+    return inside
+
+
+@pytest.mark.parametrize("lines", [
+    # the head's forward at the feet while the trunk bows: the turn under a bent trunk
+    # tilted the head past its 40 deg (blamed on the walk's step)
+    "bow at 3.0 during 2.0\nlook.at(0.0, 0.0, 1.0) at 3.0 during 1.0\n",
+    # the look's 45 deg down and the bow's 30 deg on top passed the nod's 60 (blamed on
+    # the bow)
+    "bow at 2.0 during 2.0\nlook.at(0.0, 0.0, 0.0) at 3.0 during 1.0\n",
+])
+def test_a_look_at_over_a_bow_is_fitted_into_the_heads_range(lines):
+    g, po = gen(WALK + lines)
+    assert_look_fitted(g, po)
+    # the look goes as far as the bow leaves it: the nod at its stop (a degree inside it)
+    nod = g.motion.angles[:, RIG.axis_index("skullbase_nod")]
+    assert nod.max() > NOD_HI - math.radians(4.0)
+
+
+@pytest.mark.parametrize("lines", [
+    "bow at 1 during 3\nlook.at(3,1.6,2) at 1.5 during 3.5\n",       # left, out of the bow
+    "look.at(-3,1.2,1) at 0.5 during 3\nnod at 2\n",                   # right, nods at it
+    TALK + "look.at(1,1.6,3) at 0.5 during 5\n",                        # talks to it
+])
+def test_a_look_at_over_a_bow_a_nod_or_a_talk_keeps_its_gaze_on_the_target(lines):
+    g, po = gen_over(STAND6 + lines, talk="talk" in lines)
+    assert assert_look_fitted(g, po).sum() > 30
+
+
+def test_a_look_that_cannot_be_made_over_a_bow_names_both_lines():
+    """A target inside the body right under the head, which the bow brings the head over:
+    the look's turn would flip faster than a joint moves. Refused at the look's line,
+    naming the bow and the nod it was fitted over, not the walk."""
+    text = (STAND6 + "bow at 1.0 during 1.2\nnod at 1.3 during 0.8\n"
+            "look.at(0, 1.0, 0) at 1.0 during 2.0\n")
+    with pytest.raises(ScriptError) as info:
+        generate(text, fps=30.0)
+    err = info.value
+    assert err.line == 4 and "too quickly" in err.message, err
+    assert "the bow on line 2 (1 s to 2.2 s)" in err.message, err
+    assert "the nod on line 3 (1.3 s to 2.1 s)" in err.message, err
+    generate(STAND6 + "look.at(0, 1.0, 0) at 1.0 during 2.0\n", fps=30.0)   # alone: made
+
+
+_AROUND = [(0, 1.6, 3), (3, 1.6, 0), (-3, 1.6, 0), (0, 1.6, -3), (2, 1.6, -2),   # level
+           (0, 0, 0.4), (0.5, 0, 0.1), (0, 0, -1), (2, 0.3, 0.5),               # low, feet
+           (0, 3.5, 0), (0, 3, 1), (0.5, 3, -1)]                                # up, above
+_OVER = ["bow at 1 during 3\n", "nod at 2 during 1.2\n", TALK,
+         "bow at 1.5 during 2\nnod at 2 during 1\n"]
+
+
+@pytest.mark.parametrize("other", _OVER, ids=["bow", "nod", "talk", "bow+nod"])
+@pytest.mark.parametrize("target", _AROUND, ids=str)
+def test_a_look_at_anywhere_over_a_head_gesture_is_made_or_refused_as_documented(
+        target, other):
+    text = STAND6 + other + f"look.at({target[0]},{target[1]},{target[2]}) at 1 during 3\n"
+    try:
+        g, po = gen_over(text, talk="talk" in other)
+    except ScriptError as err:
+        assert "has no direction" in err.message or "too quickly" in err.message, err
+        assert err.line == text.count("\n"), err             # at the look's line
+        return
+    assert_look_fitted(g, po)
+
+
+@pytest.mark.parametrize("t0", [0.5, 2.0, 3.5, 5.0])
+@pytest.mark.parametrize("target", [(0, 0, 0), (0, 0, 1), (-4, 0, 0.5), (2, 3, 0),
+                                    (-2, 1.6, 3), (6, 1.2, -2)], ids=str)
+def test_a_look_at_over_a_bow_while_walking_is_made(target, t0):
+    text = WALK + f"bow at {t0} during 2\nlook.at({target[0]},{target[1]},{target[2]}) " \
+        f"at {t0 + 0.5} during 1.5\n"
+    try:
+        g, po = gen(text)
+    except ScriptError as err:
+        assert "has no direction" in err.message or "too quickly" in err.message, err
+        assert err.line == 3, err
+        return
+    assert_look_fitted(g, po)
+
+
 # ------------------------------------------------------------------ any gestures over a walk
 
 from hypothesis import HealthCheck, assume, given, settings, strategies as st  # noqa: E402

@@ -20,7 +20,9 @@ BLEND s and falling back over its last BLEND s as a quintic smoothstep (zero slo
 curvature at both ends), so a joint's angle and speed pass continuously from the walk's
 to the gesture's and back. An arm gesture sets its arm's axes to (1 - w) walk + w pose;
 the look.at sets the head's world yaw and pitch to (1 - w) walk + w aim; bow and nod add
-w-shaped angles. Nothing is clamped silently: a look.at or point.at target beyond the
+w-shaped angles. A look a bow, a nod or a talk overlaps is made on the head's axes instead
+(fit_head): its aim saturated at what those gestures and the walk leave of each axis's
+range, so both are made within the limits. Nothing is clamped silently: a look.at or point.at target beyond the
 body's reach is followed as far as the reach stated here allows (LOOK_*, POINT_*), and
 any axis a gesture would push past the rig's limits is a ScriptError at the gesture's
 line (``check``). Every reach is met softly (soft_clip), so a joint reaching its stop
@@ -37,7 +39,7 @@ from ..errors import ScriptError
 from ..figure import REFERENCE_HEIGHT
 from . import gait, talk
 from .rig import Rig
-from .rotations import rotation_yxz, stack_dot
+from .rotations import euler_between, rotation_yxz, stack_dot
 
 # ---- the numbers (docs/language.md, "Gestures": why each is what it is) ----------------
 BLEND = {"wave": 0.5, "point": 0.4, "look": 0.4,   # s: rise and fall of the weight
@@ -65,6 +67,8 @@ LOOK_TORSO_YAW = 30.0
 LOOK_UP, LOOK_DOWN = 40.0, 45.0
 LOOK_TWIST_MAX = 38.0        # deg: the chest's twist over the pelvis, the walk's and the look's
 SOFT_LIMIT = 3.0             # deg: how softly a reach is met (soft_clip)
+POLE = (70.0, 85.0)          # deg of a target's elevation from the head over which a look a
+#                              bow, a nod or a talk overlaps stops turning for it (head)
 EYE = (0.0, 0.072, 0.080)    # m at 1.70 m (scales with the figure)
 MIN_TARGET_DISTANCE = 0.25   # m: a target closer to the eyes or the shoulder has no direction
 # Pointing: the arm straight along the shoulder-target line (the elbow just unlocked),
@@ -143,6 +147,12 @@ class Layer:
         self.scale = rig.height / REFERENCE_HEIGHT
         self._torso: Dict[int, np.ndarray] = {}
         self.driven: List[tuple] = []           # (gesture, axis ids, samples) for check()
+        # the looks a bow, a nod or a talk's nods overlaps: fitted on the head's axes
+        # (fit_head) into what those gestures and the walk leave of each axis's range
+        heads = [it for it in self.items if it[0].kind in ("bow", "nod", "talk")]
+        self.fitted = [it for it in self.of("look")
+                       if any(h[0].start < it[0].end and it[0].start < h[0].end
+                              for h in heads)]
 
     def of(self, *kinds):
         return [it for it in self.items if it[0].kind in kinds]
@@ -201,6 +211,7 @@ class Layer:
             hi = np.maximum(0.0, math.radians(LOOK_TWIST_MAX) - g)
             base = thorax_yaw
             for tg, w, inside in looks:
+                self._torso[id(tg)] = thorax_yaw      # the chest before this look's share
                 yaw, _ = self._aim(tg, ps, inside)
                 delta = _unwrapped(_wrap(yaw - base), inside)      # from the walk's chest
                 extra = soft_clip(np.abs(delta) - math.radians(LOOK_HEAD_ALONE), 0.0,
@@ -211,12 +222,15 @@ class Layer:
                                     inside))
         self._lean = lean
         self._thorax_yaw = thorax_yaw
+        self._thorax_F = thorax_F
         return thorax_yaw, lean
 
     def head(self, head_yaw, head_pitch, root, root_R, W_thorax):
         """The head's world yaw and pitch: the looks, then the bows and nods on top."""
         head_yaw = np.array(head_yaw, dtype=float) * np.ones(len(self.t))
         head_pitch = np.array(head_pitch, dtype=float) * np.ones(len(self.t))
+        fitted = [id(it[0]) for it in self.fitted]
+        self._aims = {}
         looks = self.of("look")
         if looks:
             _, _, ps = self._chain(root, root_R, W_thorax)
@@ -225,12 +239,24 @@ class Layer:
                 # the head turns up to LOOK_HEAD_YAW from the chest and pitches within
                 # LOOK_UP / LOOK_DOWN of it: beyond, it stays at that reach (smoothly)
                 turn = _unwrapped(_wrap(yaw - self._thorax_yaw), inside)
+                if id(tg) in fitted:
+                    # a target (nearly) straight under or over the head has no side: the
+                    # head does not turn for it (a bow takes the head over a spot on the
+                    # ground it looks at; the pitch is at its reach there anyway)
+                    d = np.asarray(tg.target, float)[None, :] - ps
+                    up = np.arctan2(np.abs(d[:, 1]), np.hypot(d[:, 0], d[:, 2]))
+                    turn = turn * (1.0 - _s5((up - math.radians(POLE[0]))
+                                             / math.radians(POLE[1] - POLE[0])))
                 reach = math.radians(LOOK_HEAD_YAW)
                 aim_yaw = self._thorax_yaw + soft_clip(turn, -reach, reach)
                 lo, hi = self._lean - math.radians(LOOK_UP), self._lean + math.radians(LOOK_DOWN)
                 aim_pitch = soft_clip(pitch, lo, hi)
+                if id(tg) in fitted:                 # made on the head's axes (fit_head)
+                    self._aims[id(tg)] = (aim_yaw, aim_pitch)
+                    continue
                 head_yaw = head_yaw + w * _wrap(aim_yaw - head_yaw)
                 head_pitch = head_pitch + w * (aim_pitch - head_pitch)
+        before = head_pitch
         for tg, w, inside in self.of("bow"):
             head_pitch = head_pitch + np.radians(BOW_DEPTH) * np.where(
                 inside, bow_shape(self.t, tg.start, tg.end), 0.0)
@@ -241,7 +267,49 @@ class Layer:
         for tg, w, inside in self.of("talk"):                    # body/talk.py
             head_pitch = head_pitch + talk.nod_pitch(self.t, tg.nods, tg.start, tg.end)
             self.driven.append((tg, ("skullbase_nod",), inside))
+        self._nods = head_pitch - before          # the bows', nods' and talks' pitch
         return head_yaw, head_pitch
+
+    def fit_head(self, e: np.ndarray, W_neck: np.ndarray, W_head: np.ndarray) -> np.ndarray:
+        """The skull's Euler angles ``e`` (n, 3 about x: nod, y: turn, z: tilt, as
+        build_motion reads them from W_neck and W_head) with the looks a bow, a nod or a
+        talk overlaps (``fitted``) made on the head's own axes: the look's aim (head(): the
+        eyes on the target within the look's reach), read on the nod, turn and tilt axes
+        and saturated softly at what is left of each axis's range after the other gestures'
+        pitch, is blended with the head those gestures and the walk make (the head carried
+        by the chest before the look's torso share), and their pitch added on top. Both
+        ends of the blend are inside every head axis's limits, so the blend is too; at the
+        look's ends (w = 0) it is the head without the look, bit for bit."""
+        if not self.fitted:
+            return e
+        rig, F = self.rig, self.rig.frames
+        j5, j7, js = (rig.joint_index(j) for j in ("vl5", "vc7", "skullbase"))
+        order = rig.euler_orders[js]
+        axes = [rig.axis_index(f"skullbase_{a}") for a in ("nod", "turn", "tilt")]  # x y z
+        lo, hi = rig.limits[axes, 0], rig.limits[axes, 1]
+        margin = math.radians(1.0)
+        out = np.array(e, dtype=float)
+        frame = stack_dot(W_neck, F[j7].T @ F[js])          # the skull's parent frame
+        for tg, w, inside in self.fitted:
+            # the head without this look: the walk's and the other gestures', carried by
+            # the chest as it was before the look turned it
+            W_thorax0 = stack_dot(rotation_yxz(self._torso[id(tg)], self._lean), self._thorax_F)
+            frame0 = stack_dot(stack_dot(W_thorax0, F[j5].T @ F[j7]), F[j7].T @ F[js])
+            e0 = euler_between(frame0, W_head, order)
+            # the look's aim (head(): the gaze on the target within the look's reach, the
+            # head level) on the head's axes; its tilt, a roll about the line of sight, kept
+            # within the tilt's limits (the gaze is the same), its nod within what the other
+            # gestures' pitch leaves of the nod's range (the gaze goes as far as it can)
+            aim_yaw, aim_pitch = self._aims[id(tg)]
+            a = euler_between(frame, stack_dot(rotation_yxz(aim_yaw, aim_pitch), F[js]), order)
+            nod = soft_clip(a[:, 0], lo[0] + margin - self._nods, hi[0] - margin - self._nods)
+            turn = soft_clip(a[:, 1], lo[1] + margin, hi[1] - margin)
+            tilt = soft_clip(a[:, 2], lo[2] + margin, hi[2] - margin)
+            aim = np.stack([nod + self._nods, turn, tilt], axis=1)
+            blend = e0 + w[:, None] * (aim - e0)
+            out[inside] = blend[inside]
+            self.driven.append((tg, ("skullbase_tilt",), inside))
+        return out
 
     def arms(self, angles: np.ndarray, col: Dict[str, int], root, root_R, W_thorax) -> None:
         """Blend the waving and pointing arms into ``angles`` (in place)."""
@@ -303,7 +371,11 @@ class Layer:
         shoulder, or under them) is refused rather than followed in a jerk."""
         lo, hi = self.rig.limits[:, 0], self.rig.limits[:, 1]
         dt = np.diff(self.t)
-        for tg, axes, inside in self.driven:
+        fitted = [id(it[0]) for it in self.fitted]
+        # a look fitted over a bow, a nod or a talk is checked first: what it adds to the
+        # head is its own, and a refusal names the gesture it was fitted over too
+        driven = sorted(self.driven, key=lambda d: id(d[0]) not in fitted)
+        for tg, axes, inside in driven:
             for a in axes:
                 c = col[a]
                 if max_speed is not None and len(dt):
@@ -316,7 +388,7 @@ class Layer:
                                 f" at {speed[i]:.1f} rad/s at t = {self.t[i]:.3f} s, faster "
                                 f"than any joint moves ({max_speed:g} rad/s): its target "
                                 f"sweeps across the body too quickly (it passes too close "
-                                f"by the figure)")
+                                f"by the figure){self._over(tg, i)}")
                 bad = inside & ((angles[:, c] < lo[c] - 1e-9) | (angles[:, c] > hi[c] + 1e-9))
                 if bad.any():
                     i = int(np.flatnonzero(bad)[0])
@@ -324,7 +396,25 @@ class Layer:
                         tg, f"this {tg.kind} would turn axis {a} ({self.rig.axis_names[c]}) "
                             f"to {math.degrees(angles[i, c]):.1f} deg at t = {self.t[i]:.3f} "
                             f"s, outside its limits [{math.degrees(lo[c]):.0f}, "
-                            f"{math.degrees(hi[c]):.0f}] deg")
+                            f"{math.degrees(hi[c]):.0f}] deg{self._over(tg, i)}")
+
+    def _over(self, tg, i: int) -> str:
+        """For a look fitted over other head gestures: the clause that names them and their
+        lines ('while ... moves the head' for those acting at sample i), else ''."""
+        if tg.kind != "look" or not any(it[0] is tg for it in self.fitted):
+            return ""
+        from ..lang.timeline import fmt_time
+        over = [(o, inside) for o, _, inside in self.of("bow", "nod", "talk")
+                if o.start < tg.end and tg.start < o.end]
+
+        def name(o):
+            return f"the {o.kind} on line {o.line} ({fmt_time(o.start)} s to {fmt_time(o.end)} s)"
+        acting = [name(o) for o, inside in over
+                  if inside[i] or inside[min(i + 1, len(inside) - 1)]]
+        if acting:
+            verb = "moves" if len(acting) == 1 else "move"
+            return f", while {' and '.join(acting)} {verb} the head"
+        return f" (it is fitted over {' and '.join(name(o) for o, _ in over)})"
 
 
 def layer(timeline, rig: Rig, t: np.ndarray) -> Optional[Layer]:
