@@ -639,3 +639,45 @@ def test_the_docs_full_example_times_as_told():
         [(0.0, 5.0, 0.0, "alice"), (5.0, 18.0, 0.0, "bob")]
     assert g.member("alice").plan.figure.height == 1.62
     assert [g.member(n).timeline.commands[0].first_foot for n in g.names] == ["left", "right"]
+
+
+# ------------------------------------------------------------- where a character stands
+
+def test_a_character_declared_at_a_place_stands_there_facing_its_way():
+    text = ("character alice\ncharacter bob at(2,0,0) facing(-1,0,0)\n"
+            "alice: walk from(-5,0,3) to(5,0,3) during 10\n"
+            "bob: wait 4\nbob: wave during 2\nbob: walk to(2,0,-3) during 5\n")
+    bob = generate_cast(text, fps=24).member("bob")
+    tl = bob.timeline
+    assert tl.initial_pos == (2.0, 0.0, 0.0) and tl.initial_facing == (-1.0, 0.0, 0.0)
+    first = [f for f in bob.plan.footprints if f.command == -1]
+    assert len(first) == 2
+    centre = np.mean([f.position for f in first], axis=0)
+    assert np.allclose(centre, (2.0, 0.0, 0.0)) and all(
+        np.allclose(f.direction, (-1.0, 0.0, 0.0)) for f in first)
+    # standing through the wait and the wave: the root does not move before the walk
+    m = bob.motion
+    still = m.times < 4.0 - 1e-9
+    assert np.ptp(m.root_position[still][:, [0, 2]], axis=0).max() < 1e-9
+    assert tl.commands[-1].end_pos == (2.0, 0.0, -3.0)
+
+
+def test_a_declared_place_with_a_first_walk_from_elsewhere_is_refused():
+    err = refused("character alice at(1,0,0)\nalice: walk from(0,0,0) to(3,0,0) during 3\n")
+    assert (err.line, err.col) == (2, 13)
+    assert "it stands at (1, 0, 0)" in err.message
+    # a first walk from the declared place (or with no from) is fine, facing its way
+    for walk in ("walk from(1,0,0) to(4,0,0) during 3", "walk to(4,0,0) during 3"):
+        g = generate_cast(f"character alice at(1,0,0)\nalice: {walk}\n", with_motion=False)
+        tl = g.member("alice").timeline
+        assert tl.initial_pos == (1.0, 0.0, 0.0) and tl.initial_facing == (1.0, 0.0, 0.0)
+
+
+def test_two_characters_only_standing_are_placed_apart_by_their_declarations():
+    text = ("character alice at(-1,0,0)\ncharacter bob at(1,0,0) facing(-1,0,0)\n"
+            "alice: wait 3\nbob: wait 3\nbob: nod at 1\n")
+    g = generate_cast(text, with_motion=False)
+    assert g.member("bob").timeline.initial_pos == (1.0, 0.0, 0.0)
+    together = text.replace("at(1,0,0)", "at(-1.2,0,0)")
+    err = refused(together)
+    assert "standing" in err.message and "alice" in err.message and "bob" in err.message

@@ -244,11 +244,13 @@ def _mostly(good, bad):
 
 
 CAST_MODIFIERS = _mostly(["", "", " height 1.62 leftfirst", " rightfirst", " height 1.8",
-                          ' performer("Hero") leftfirst'],
+                          ' performer("Hero") leftfirst', " at(0,0,{z}) facing(1,0,0)",
+                          " at(-5,0,{z})"],
                          [" height 9", " tall", " leftfirst rightfirst", " height",
                           " height 1.8 height 1.7", " height 1.6s", ' performer(Hero)',
                           ' performer("Hero") height 1.7', ' performer("")',
-                          ' performer("A") performer("B")', " performer"])
+                          ' performer("A") performer("B")', " performer", " at(0,1,0)",
+                          " facing(0,0,0)", " at 3", " at(1,0,0) at(1,0,0)"])
 CAST_BAD_DECLS = st.sampled_from(["character walk", "character", "character 3",
                                   "alice: character bob", "character alice"])
 CAST_CUES = _mostly(

@@ -73,11 +73,26 @@ CASES = [
      "the first foot is given twice for character 'alice' ('rightfirst' at col 17, then "
      "'rightfirst'): give it once"),
     ('character_stray_word', 'character alice tall', 1, 17,
-     "expected 'height H', 'performer(\"Armature\")', 'leftfirst', 'rightfirst' or end of "
-     "line after 'character alice', found 'tall'"),
+     "expected 'height H', 'performer(\"Armature\")', 'at(x, 0, z)', 'facing(x, 0, z)', "
+     "'leftfirst', 'rightfirst' or end of line after 'character alice', found 'tall'"),
     ('character_misspelled_clause', 'character alice hieght 1.6', 1, 17,
-     "expected 'height H', 'performer(\"Armature\")', 'leftfirst', 'rightfirst' or end of "
-     "line after 'character alice', found 'hieght'; did you mean 'height'?"),
+     "expected 'height H', 'performer(\"Armature\")', 'at(x, 0, z)', 'facing(x, 0, z)', "
+     "'leftfirst', 'rightfirst' or end of line after 'character alice', found 'hieght'; did "
+     "you mean 'height'?"),
+    ('character_place_off_the_ground', 'character alice at(1, 2, 0)', 1, 23,
+     "y must be 0: the figure walks on the ground plane (y = 0); stairs and slopes are not "
+     "supported yet (found y = 2 in 'at(...)')"),
+    ('character_place_twice', 'character alice at(1,0,0) at(2,0,0)', 1, 27,
+     "'at' given twice for character 'alice' (first at col 17)"),
+    ('character_place_a_time', 'character alice at 3', 1, 20,
+     "expected '(' after 'at', found '3'"),
+    ('character_facing_nowhere', 'character alice facing(0,0,0)', 1, 24,
+     "expected a facing direction with x or z non-zero, found (0, 0, 0), which points "
+     "nowhere"),
+    ('character_facing_twice', 'character alice facing(1,0,0) facing(0,0,1)', 1, 31,
+     "'facing' given twice for character 'alice' (first at col 17)"),
+    ('character_named_facing', 'character facing', 1, 11,
+     "'facing' is a word of the script language: a character needs another name"),
     ('character_performer_with_height', 'character alice performer("Rig") height 1.6', 1, 34,
      "a performer brings its own height (measured from its rest pose): leave out 'height' "
      "for character 'alice'"),

@@ -157,7 +157,7 @@ def resolve_cast(script: Script, figures: Mapping[str, Figure], markers=None, st
                               *loc_of(c.loc_name, c.loc))
         tl = resolve(c.script, figures[c.name], markers, strips,
                      c.first_foot or default_first_foot, curves, fps, objects, audio,
-                     cues=cues, who=c.name)
+                     cues=cues, who=c.name, place=c.place, place_facing=c.facing)
         timelines[c.name] = tl
         cues[c.name] = CueTimes.of(c.name, tl)
     end = max(float(tl.end) for tl in timelines.values())

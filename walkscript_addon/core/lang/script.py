@@ -234,18 +234,23 @@ class Script:
 
 @dataclass(frozen=True)
 class Character:
-    """``character alice [height 1.62 | performer("Rig")] [leftfirst|rightfirst]`` and the
-    lines written ``alice: ...``: its own commands and gestures, as a Script of its own."""
+    """``character alice [height 1.62 | performer("Rig")] [at(x, 0, z)] [facing(x, 0, z)]
+    [leftfirst|rightfirst]`` and the lines written ``alice: ...``: its own commands and
+    gestures, as a Script of its own."""
     name: str
     height: Optional[float] = None        # metres (None: the front end's height)
     first_foot: Optional[str] = None      # 'left' | 'right' | None (the default)
     script: Script = Script()
     performer: Optional[str] = None       # a user armature's object name (None: the
     #                                       built-in figure); the front end measures it
+    place: Optional[Vec3] = None          # ``at(x, 0, z)``: where it stands at the start
+    facing: Optional[Vec3] = None         # ``facing(x, 0, z)``: which way it faces then
     loc: Loc = _loc()                     # the 'character' keyword
     loc_name: Loc = _loc()
     loc_height: Loc = _loc()
     loc_performer: Loc = _loc()
+    loc_place: Loc = _loc()
+    loc_facing: Loc = _loc()
 
 
 # ---------------------------------------------------------------------------------------
@@ -1080,9 +1085,10 @@ def parse(text: str) -> Script:
     from .camera import check_subjects
     cameras = [replace(c, after=0) for c in check_subjects(cameras, tuple(cast))]
     members = tuple(Character(name, decl["height"], decl["first_foot"], part.script(),
-                              decl["performer"], loc=kw.loc, loc_name=decl["loc_name"],
-                              loc_height=decl["loc_height"],
-                              loc_performer=decl["loc_performer"])
+                              decl["performer"], decl["place"], decl["facing"], loc=kw.loc,
+                              loc_name=decl["loc_name"], loc_height=decl["loc_height"],
+                              loc_performer=decl["loc_performer"],
+                              loc_place=decl["loc_place"], loc_facing=decl["loc_facing"])
                     for name, (part, kw, decl) in cast.items())
     return Script(cameras=tuple(cameras), cast=members)
 
@@ -1095,7 +1101,7 @@ def _cast_names(cast) -> str:
 _RESERVED = set(COMMANDS + GESTURES + ALL_CLAUSES + UNITS + _NON_FINITE) | {
     "camera", "character", "cast", "from", "to", "via", "along", "curve", "marker", "strip",
     "object", "markers", "on", "height", "line", "start", "end", "follow", "offset", "blend",
-    "reversed", "left", "right", "performer"}
+    "reversed", "left", "right", "performer", "facing"}
 
 
 def _parse_character(p: _LineParser, kw: _Tok, cast) -> Tuple[str, dict]:
@@ -1114,12 +1120,21 @@ def _parse_character(p: _LineParser, kw: _Tok, cast) -> Tuple[str, dict]:
         raise p.fail(name_tok, f"character '{name}' is declared twice (first on line "
                                f"{first.line})")
     decl = {"height": None, "first_foot": None, "loc_name": name_tok.loc, "loc_height": None,
-            "performer": None, "loc_performer": None}
+            "performer": None, "loc_performer": None, "place": None, "loc_place": None,
+            "facing": None, "loc_facing": None}
     foot_tok: Optional[_Tok] = None
     while True:
         tok = p.take()
         if tok.kind == "eol":
             return name, decl
+        if tok.is_word("at", "facing"):
+            key = "place" if tok.value == "at" else "facing"
+            if decl[f"loc_{key}"] is not None:
+                raise p.fail(tok, f"'{tok.text}' given twice for character '{name}' (first "
+                                  f"at col {decl[f'loc_{key}'].col})")
+            decl[key] = p.position(tok) if key == "place" else p.direction(tok)
+            decl[f"loc_{key}"] = tok.loc
+            continue
         if tok.is_word("performer") and decl["loc_performer"] is None:
             if decl["loc_height"] is not None:
                 raise p.fail(tok, f"a performer brings its own height (measured from its rest "
@@ -1151,10 +1166,11 @@ def _parse_character(p: _LineParser, kw: _Tok, cast) -> Tuple[str, dict]:
             raise p.fail(tok, f"'{tok.text}' given twice for character '{name}' (first at "
                               f"col {decl['loc_height'].col})")
         else:
-            hint = _suggest(tok.text, ("height", "performer", "leftfirst", "rightfirst")) \
-                if tok.kind == "word" else ""
-            raise p.fail(tok, f"expected 'height H', 'performer(\"Armature\")', 'leftfirst', "
-                              f"'rightfirst' or end of line after 'character {name}', found "
+            hint = _suggest(tok.text, ("height", "performer", "at", "facing", "leftfirst",
+                                       "rightfirst")) if tok.kind == "word" else ""
+            raise p.fail(tok, f"expected 'height H', 'performer(\"Armature\")', "
+                              f"'at(x, 0, z)', 'facing(x, 0, z)', 'leftfirst', 'rightfirst' "
+                              f"or end of line after 'character {name}', found "
                               f"{tok.found()}{hint}")
 
 
@@ -1292,6 +1308,10 @@ def format_script(script: Script) -> str:
                 text += f" height {_num(c.height)}"
             if c.performer is not None:
                 text += f" performer({_quote(c.performer)})"
+            if c.place is not None:
+                text += f" at{_vec(c.place)}"
+            if c.facing is not None:
+                text += f" facing{_vec(c.facing)}"
             if c.first_foot is not None:
                 text += f" {c.first_foot}first"
             lines.append((_line_of(c), text))

@@ -372,7 +372,8 @@ def _span(cmd: Command, kind: str, prev_end: Fraction, prev_line: Optional[int],
 def resolve(script: Script, figure: Figure = Figure(), markers: Markers | None = None,
             strips: Strips | None = None, default_first_foot: str = "right",
             curves: Curves | None = None, fps: Optional[float] = None,
-            objects=None, audio=None, cues=None, who: str = "") -> Timeline:
+            objects=None, audio=None, cues=None, who: str = "",
+            place: Optional[Vec3] = None, place_facing: Optional[Vec3] = None) -> Timeline:
     """Resolve anchors and sequencing; raise ScriptError for infeasible or contradictory input.
 
     ``curves`` maps curve names to polylines (script coordinates) for ``walk along
@@ -382,7 +383,10 @@ def resolve(script: Script, figure: Figure = Figure(), markers: Markers | None =
     object(...)`` (lang/gestures.py); ``audio`` maps sound strip names to their loudness
     envelopes, for ``talk`` (lang/talk.py); ``cues`` maps the names of the characters
     resolved before this one to their times (lang/cast.py), for ``at alice.end``; ``who``
-    names the character of a cast this script is (for the messages).
+    names the character of a cast this script is (for the messages); ``place`` and
+    ``place_facing``: where a cast's character is declared to stand at the start
+    (``character bob at(x, 0, z) facing(x, 0, z)``, lang/cast.py), instead of the first
+    walk's ``from`` and direction (a ``from`` elsewhere is then the usual contradiction).
     Feasibility of each walk in its time (speed limits) is checked by the planner.
     """
     if default_first_foot not in ("left", "right"):
@@ -415,11 +419,17 @@ def resolve(script: Script, figure: Figure = Figure(), markers: Markers | None =
                 ahead = cmd.via[0].point if cmd.via else cmd.to
                 _check_point(cmd.to, "to", loc_of(cmd.loc_to, cmd.loc))
             _check_point(start, "from", loc_of(cmd.loc_from, cmd.loc))
+            if place is not None:            # (a from elsewhere is refused below)
+                start = place
             initial_pos = tuple(float(c) + 0.0 for c in start)  # type: ignore[assignment]
             dx, dz = ahead[0] - start[0], ahead[2] - start[2]
             if math.hypot(dx, dz) > 0.0:
                 initial_facing = _ground_unit((dx, 0.0, dz))
             break
+    if place is not None:
+        initial_pos = tuple(float(c) + 0.0 for c in place)  # type: ignore[assignment]
+    if place_facing is not None:
+        initial_facing = _ground_unit(place_facing)
 
     pos, facing = initial_pos, initial_facing
     pos_line: Optional[int] = None    # line of the command that left the figure at pos
