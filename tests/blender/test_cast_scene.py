@@ -251,3 +251,18 @@ def test_a_performer_the_scene_lacks_is_refused_at_its_line(ws, scene):
     assert (info.value.line, info.value.col) == (1, 17)      # its 'performer'
     assert "character alice: there is no object 'Hero'" in info.value.message
     assert character.counts() == counts
+
+
+def test_a_character_placed_by_its_declaration_stands_there_in_blender(ws, scene):
+    space = mod(ws, "blender.space")
+    text = ("character alice\ncharacter bob at(2,0,0) facing(-1,0,0)\n"
+            "alice: walk from(-3,0,3) to(3,0,3) during 6\nbob: wait 6\nbob: nod at 2\n")
+    generate(ws, text)
+    bob = bpy.data.objects["bob"]
+    frames, t = frames_and_times(ws, scene)
+    gen = mod(ws, "blender.character").generated_for(bob)
+    errs = ankle_errors(bob, gen.plan, empties_of(ws, "bob"), frames, t)
+    assert max(max(h, v) for h, v, _ in errs.values()) < 0.002
+    where = np.mean([np.array(e.matrix_world.translation)
+                     for e in empties_of(ws, "bob").values()], axis=0)
+    assert np.allclose(where, space.to_blender((2.0, 0.0, 0.0)), atol=1e-6)
