@@ -145,8 +145,9 @@ def generate_walk(scene_or_context, inputs: Union[GenerateInputs, str], *,
     elif fields:
         inputs = inputs.replace(**fields)
     inputs = inputs.with_timeline(fps=scene_fps(scene))
-    if _has_cast(inputs.text):
-        result = generate_cast(context, scene, inputs, report)
+    cast_script = _cast_script(inputs.text)
+    if cast_script is not None:
+        result = generate_cast(context, scene, inputs, report, cast_script)
         wanted = inputs.character or name
         return next((m for m in result.members if m.generated.inputs.character == wanted),
                     result.members[0])
@@ -181,8 +182,7 @@ class _Built:
         self.rows = schedule(gen, scene)
 
 
-def _replace_figure(context, scene, built: _Built, stage_obj, cam_track,
-                    camera_owner: Optional[str] = None) -> WalkResult:
+def _replace_figure(context, scene, built: _Built, stage_obj, cam_track) -> WalkResult:
     """Replace character ``built.name``'s generated data with ``built`` (its armature object
     and walk action kept, see the module doc); its camera when ``cam_track`` is given."""
     name, gen, inputs = built.name, built.gen, built.gen.inputs
@@ -216,12 +216,14 @@ def _replace_figure(context, scene, built: _Built, stage_obj, cam_track,
                       float(seconds_to_frame(scene, gen.timeline.end)), built.rows)
 
 
-def _has_cast(text: str) -> bool:
-    """Whether ``text`` declares characters (a quick look first: most scripts do not)."""
+def _cast_script(text: str):
+    """The parsed Script of ``text`` when it declares characters, else None (a quick look
+    first: most scripts do not)."""
     if "character" not in text.lower():
-        return False
+        return None
     from ..core.lang.script import parse
-    return bool(parse(text).cast)
+    script = parse(text)
+    return script if script.cast else None
 
 
 @dataclass
@@ -235,22 +237,26 @@ class CastResult:
 CAST_CAMERA_OWNER = "cast"             # the owner tag of a cast's scene camera
 
 
-def generate_cast(context, scene, inputs: GenerateInputs, report: Optional[Report] = None
-                  ) -> CastResult:
+def generate_cast(context, scene, inputs: GenerateInputs, report: Optional[Report] = None,
+                  script=None) -> CastResult:
     """Every character of a cast script (core/lang/cast.py) named after it (collection,
     walk action, footprints, schedule, stored inputs naming it): a built-in figure of its
     own, or the user armature its ``performer("...")`` names, measured and keyed as the
     Performer field's armature is (blender/performers); and the cameras of the script as
     one scene camera ``cast.camera``. The whole cast is made again whichever member asks
     (its characters' times hang on each other); each member keeps the footprint edits
-    stored on it. Everything that can fail runs before the scene changes."""
+    stored on it. Everything that can fail runs before the scene changes. ``script``:
+    ``inputs.text`` already parsed, if the caller has it."""
     from ..core.body.camera_path import Subject, solve_cast
     from ..core.pipeline import generate_cast as core_cast
     if inputs.performer and not inputs.character:
         raise ScriptError("this script has several characters: a character's armature is "
                           "named in the script (character alice performer(\"Rig\")); set "
                           "Performer to the built-in figure", 1, 1)
-    cast_decl = _cast_of(inputs.text)
+    if script is None:
+        from ..core.lang.script import parse
+        script = parse(inputs.text)
+    cast_decl = script.cast
     names = [c.name for c in cast_decl]
     perfs = {}
     for c in cast_decl:
@@ -258,8 +264,8 @@ def generate_cast(context, scene, inputs: GenerateInputs, report: Optional[Repor
             try:
                 perfs[c.name] = _performer(scene, c.performer)
             except ValueError as err:
-                raise ScriptError(f"character {c.name}: {err}",
-                                  *_line_col(c.loc_performer or c.loc)) from None
+                raise ScriptError.at(c.loc_performer or c.loc,
+                                     f"character {c.name}: {err}") from None
     edits = {}
     for n in names:
         stored = character.stored_inputs(character.find_armature(n, scene))
@@ -271,7 +277,7 @@ def generate_cast(context, scene, inputs: GenerateInputs, report: Optional[Repor
     for c in cast_decl:
         stage_obj = stage.find(scene, inputs.stage, c.name, c.performer or "")
     cast = core_cast(inputs.replace(character="", overrides=(), performer="", roles=""),
-                     edits=edits, first_frame=scene.frame_start,
+                     edits=edits, first_frame=scene.frame_start, script=script,
                      figures={n: p.figure for n, p in perfs.items()},
                      rigs={n: p.rig for n, p in perfs.items()})
     built = []
@@ -327,10 +333,6 @@ def generate_cast(context, scene, inputs: GenerateInputs, report: Optional[Repor
     return CastResult(members, cam_obj, cast, end_frame)
 
 
-def _line_col(loc) -> Tuple[int, int]:
-    return (loc.line, loc.col) if loc is not None else (1, 1)
-
-
 def _former_members(scene, text_block: str, names) -> List[str]:
     """Characters an earlier version of the same text block's cast made that the cast no
     longer has (a character taken out of the script goes with it; a user armature that
@@ -345,11 +347,6 @@ def _former_members(scene, text_block: str, names) -> List[str]:
                 and stored.character not in names:
             out.append(stored.character)
     return out
-
-
-def _cast_of(text: str):
-    from ..core.lang.script import parse
-    return parse(text).cast
 
 
 def _object_mode(context) -> None:

@@ -87,8 +87,7 @@ def timeline_of(inputs: GenerateInputs, figure: Optional[Figure] = None) -> Time
     script = parse(inputs.text)
     if script.cast:
         from .lang.cast import resolve_cast
-        figures = {c.name: (figure if figure is not None and c.name == inputs.character
-                            else member_figure(c, inputs)) for c in script.cast}
+        figures = _cast_figures(script, inputs, inputs.character, figure)
         return resolve_cast(script, figures, inputs.markers, inputs.strips,
                             inputs.first_foot, inputs.curves, inputs.fps, inputs.objects,
                             inputs.audio).timeline(inputs.character)
@@ -134,6 +133,16 @@ def member_figure(character, inputs: GenerateInputs) -> Figure:
     return Figure(character.height if character.height is not None else inputs.height)
 
 
+def _cast_figures(script: Script, inputs: GenerateInputs, only: Optional[str] = None,
+                  figure: Optional[Figure] = None,
+                  figures: Optional[Mapping[str, Figure]] = None) -> dict:
+    """Each character's Figure by name: ``figure`` for ``only``, a measured one from
+    ``figures``, else its built-in figure (member_figure)."""
+    return {c.name: (figure if figure is not None and c.name == only else
+                     (figures or {}).get(c.name) or member_figure(c, inputs))
+            for c in script.cast}
+
+
 def generate_cast(inputs: Union[GenerateInputs, str], *, with_motion: bool = True,
                   first_frame: float = 0.0, only: Optional[str] = None,
                   edits: Optional[Mapping[str, tuple]] = None, figure: Optional[Figure] = None,
@@ -166,9 +175,7 @@ def generate_cast(inputs: Union[GenerateInputs, str], *, with_motion: bool = Tru
     if inputs.character and inputs.overrides:
         edits[inputs.character] = inputs.overrides
     rigs = dict(rigs or {})
-    figures = {c.name: (figure if figure is not None and c.name == only else
-                        (figures or {}).get(c.name) or member_figure(c, inputs))
-               for c in script.cast}
+    figures = _cast_figures(script, inputs, only, figure, figures)
     if rig is not None and only is not None:
         rigs[only] = rig
     cast_tl = resolve_cast(script, figures, inputs.markers, inputs.strips, inputs.first_foot,

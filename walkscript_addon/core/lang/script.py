@@ -970,9 +970,6 @@ class _Part:
         return Script(tuple(self.commands), tuple(self.gestures))
 
 
-_CAST_WORDS = ("character",)
-
-
 def _read_line(p: _LineParser, kw: _Tok, part: _Part, cameras: list, lineno: int,
                toks: List[_Tok], n_commands: int) -> None:
     """One command, gesture or camera line (its keyword ``kw`` taken) into ``part``."""
